@@ -94,8 +94,10 @@ def test_beam_orientation_parallel_rejected():
 
 
 def test_singular_inertia_rejected_with_advice():
-    msg = error_of(GOOD.replace("inertia: [0.1, 0.1, 0.1]", "inertia: [0, 0, 0]"))
-    assert "bodies.block.inertia" in msg and "positive definite" in msg
+    msg = error_of(GOOD.replace("inertia: [0.1, 0.1, 0.1]", "inertia: [0.1, 0.1, 0]"))
+    assert "bodies.block.inertia" in msg and "zero about one axis only" in msg
+    msg = error_of(GOOD.replace("inertia: [0.1, 0.1, 0.1]", "inertia: [0.1, 0.1, -0.1]"))
+    assert "bodies.block.inertia" in msg and "positive semi-definite" in msg
 
 
 def test_missing_file_is_a_model_error(tmp_path):

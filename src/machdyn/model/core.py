@@ -56,22 +56,38 @@ class Ground:
         return 0.0
 
 
+#: The zero inertia tensor of a point mass.
+NO_INERTIA = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+
+
 @dataclass(frozen=True)
 class RigidBody:
     """A rigid body with its reference node at the centre of mass ``com`` (m).
 
-    ``inertia`` is the 3x3 inertia tensor about the centre of mass in global axes (kg m^2).
+    ``inertia`` is the 3x3 inertia tensor about the centre of mass in global axes (kg m^2),
+    symmetric positive semi-definite. The zero tensor (the default) is a point mass: its
+    rotations carry no inertia, and where nothing holds them either they are left out of the
+    dynamics (they are not a mechanism).
     """
 
     name: str
     mass: float
     com: tuple[float, float, float]
-    inertia: tuple[tuple[float, float, float], ...]
+    inertia: tuple[tuple[float, float, float], ...] = NO_INERTIA
+
+    @property
+    def point_mass(self) -> bool:
+        return not np.any(np.asarray(self.inertia, dtype=float))
 
 
 @dataclass(frozen=True)
 class BeamBody:
-    """A straight 3D beam from ``start`` to ``end`` (m) with ``elements`` equal elements."""
+    """A straight 3D beam from ``start`` to ``end`` (m) with ``elements`` equal elements.
+
+    ``rotary_inertia`` keeps the rotary inertia of the cross-section in bending (``rho I``,
+    the default, as real beams have); ``False`` leaves it out, as the classical
+    Euler–Bernoulli textbook results do. The torsional inertia ``rho Ip`` is always kept.
+    """
 
     name: str
     start: tuple[float, float, float]
@@ -81,6 +97,7 @@ class BeamBody:
     orientation: tuple[float, float, float] = (0.0, 0.0, 1.0)
     elements: int = 10
     theory: BeamTheory = BeamTheory.EULER_BERNOULLI
+    rotary_inertia: bool = True
 
     @property
     def length(self) -> float:
@@ -106,14 +123,31 @@ class Axis:
     on: str = GROUND
 
 
+#: Names of the six relative motions of a joint, in its frame: translations, rotations.
+JOINT_DOF = ("x", "y", "z", "rx", "ry", "rz")
+IDENTITY_FRAME = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+
+
 @dataclass(frozen=True)
 class FixedJoint:
-    """Rigid connection of ``body_b`` to ``body_a`` at the point ``at`` (home pose, m)."""
+    """Rigid connection of ``body_b`` to ``body_a`` at the point ``at`` (home pose, m).
+
+    ``release`` names relative motions left free, in the joint's ``frame`` (rows: the
+    joint's x, y, z axes in global coordinates): ``("rx",)`` is a hinge about the frame's x
+    axis, ``("rx", "ry", "rz")`` a ball joint, ``("x",)`` a sliding support.
+    """
 
     name: str
     body_a: str
     body_b: str
     at: tuple[float, float, float]
+    release: tuple[str, ...] = ()
+    frame: tuple[tuple[float, float, float], ...] = IDENTITY_FRAME
+
+    @property
+    def held(self) -> tuple[int, ...]:
+        """Indices (into ``JOINT_DOF``) of the relative motions the joint holds."""
+        return tuple(i for i, n in enumerate(JOINT_DOF) if n not in self.release)
 
 
 @dataclass(frozen=True)
@@ -128,7 +162,7 @@ class SpringJoint:
     body_b: str
     at: tuple[float, float, float]
     law: JointLaw
-    frame: tuple[tuple[float, float, float], ...] = ((1, 0, 0), (0, 1, 0), (0, 0, 1))
+    frame: tuple[tuple[float, float, float], ...] = IDENTITY_FRAME
 
 
 @dataclass(frozen=True)
@@ -195,6 +229,8 @@ class Model:
     gravity: tuple[float, float, float] = (0.0, 0.0, -9.81)
     name: str = "machine"
     source: str = field(default="<python>", compare=False)
+    #: line of each field in the model file, by field path (set by the loader; for messages)
+    lines: dict = field(default_factory=dict, compare=False, repr=False)
 
     def __post_init__(self):
         validate(self)
@@ -261,13 +297,19 @@ def validate(model: Model) -> None:
                 raise ModelError(f"mass must be > 0 kg, got {b.mass}", p + ("mass",))
             _vec(b.com, "com", p + ("com",))
             inertia = np.asarray(b.inertia, dtype=float)
-            if inertia.shape != (3, 3) or not np.allclose(inertia, inertia.T):
+            if (inertia.shape != (3, 3) or not np.all(np.isfinite(inertia))
+                    or not np.allclose(inertia, inertia.T)):
                 raise ModelError("inertia must be a symmetric 3x3 tensor (kg m^2)",
                                  p + ("inertia",))
-            if np.linalg.eigvalsh(inertia).min() <= 0:
+            lam = np.linalg.eigvalsh(inertia)
+            if lam.min() < -1e-12 * max(lam.max(), 0.0):
                 raise ModelError(
-                    "inertia must be positive definite; a lumped mass still needs a rotary "
-                    "inertia, e.g. m*(0.1 m)^2 on the diagonal", p + ("inertia",))
+                    "inertia must be positive semi-definite (principal moments >= 0 kg m^2); "
+                    "give all zeros for a point mass", p + ("inertia",))
+            if lam.max() > 0 and lam.min() <= 1e-12 * lam.max():
+                raise ModelError(
+                    "inertia is zero about one axis only; give a full tensor, or zero for a "
+                    "point mass", p + ("inertia",))
         elif isinstance(b, BeamBody):
             if _vec(b.start, "start", p + ("start",)).tolist() == _vec(b.end, "end", p).tolist():
                 raise ModelError("beam start and end coincide", p + ("end",))
@@ -319,10 +361,22 @@ def validate(model: Model) -> None:
             if j.body_a == j.body_b:
                 raise ModelError("a joint needs two different bodies", p + ("bodies",))
             _vec(j.at, "at", p + ("at",))
-            if isinstance(j, SpringJoint):
-                fr = np.asarray(j.frame, dtype=float)
-                if fr.shape != (3, 3) or not np.allclose(fr @ fr.T, np.eye(3), atol=1e-9):
-                    raise ModelError("frame must be three orthonormal rows", p + ("frame",))
+            fr = np.asarray(j.frame, dtype=float)
+            if (fr.shape != (3, 3) or not np.all(np.isfinite(fr))
+                    or not np.allclose(fr @ fr.T, np.eye(3), atol=1e-9)
+                    or np.linalg.det(fr) < 0):
+                raise ModelError("frame must be three orthonormal rows forming a "
+                                 "right-handed frame", p + ("frame",))
+            if isinstance(j, FixedJoint):
+                for k, r in enumerate(j.release):
+                    if r not in JOINT_DOF:
+                        raise ModelError(f"unknown released motion {r!r}; valid: "
+                                         f"{', '.join(JOINT_DOF)}", p + ("release", k))
+                if len(set(j.release)) != len(j.release):
+                    raise ModelError("a released motion is named twice", p + ("release",))
+                if len(j.release) == 6:
+                    raise ModelError("a fixed joint that releases all six motions holds "
+                                     "nothing; remove it", p + ("release",))
         elif isinstance(j, LinearGuide):
             ref(j.rail_body, p + ("rail_body",))
             ref(j.carriage_body, p + ("carriage_body",))
