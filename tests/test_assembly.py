@@ -4,7 +4,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from helpers import STEEL, beam, block, slender_section
+from helpers import beam, block, slender_section
 
 import machdyn
 from machdyn.elements.rigid import rigid_mass, skew
@@ -120,13 +120,17 @@ def test_interpolated_interface_matches_remeshed_model(s):
 
 
 def test_axis_moves_only_coupling_terms():
+    """Moving the slide changes the joint couplings and the bubbles' mass coupling; the
+    bodies' own nodal matrices and the DOF count stay."""
     model = moving_model()
     st = machdyn.prepare(model)
     a = machdyn.assemble(st, machdyn.place(st, {"X": -0.3}))
     b = machdyn.assemble(st, machdyn.place(st, {"X": 0.4}))
-    assert np.array_equal(a.M, b.M)
-    assert a.n_dof == b.n_dof
+    nodal = np.setdiff1d(np.arange(st.n_dof), st.bubble_dofs)
+    assert np.array_equal(a.M[np.ix_(nodal, nodal)], b.M[np.ix_(nodal, nodal)])
+    assert a.n_dof == b.n_dof and st.bubble_dofs.size == 12  # one slot per carriage
     assert not np.allclose(a.K, b.K)
+    assert not np.allclose(a.M, b.M)
 
 
 # ---------------------------------------------------------------- mechanisms
@@ -146,7 +150,7 @@ def test_mechanism_of_two_bodies_together(gantry):
     no_screw = dataclasses.replace(gantry, joints=tuple(j for j in gantry.joints
                                                         if j.name != "x_screw"))
     res = machdyn.modes_at(no_screw, n=4, stiffness=machdyn.Stiffness.IDEAL)
-    assert res.mechanisms == ("bodies 'headstock', 'saddle' are free together in translation "
+    assert res.mechanisms == ("bodies 'saddle', 'headstock' are free together in translation "
                               "along X",)
 
 
@@ -163,6 +167,3 @@ def test_carriage_off_the_beam_is_a_clear_error():
     with pytest.raises(machdyn.ModelError, match="carriage 'c2' of guide 'guide'.*outside beam"):
         machdyn.modes_at(shifted, {"X": 0.98})
 
-
-def test_steel_constant_used():
-    assert STEEL.G == pytest.approx(210e9 / 2.6)

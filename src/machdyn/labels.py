@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .structure import BeamDofs, Structure
+from .bodies import BeamPart
+from .elements.rigid import offset_transform
+from .structure import Structure
 
 _ROT = ("roll", "pitch", "yaw")  # about X, Y, Z
 
@@ -19,10 +21,11 @@ def direction_name(v: np.ndarray) -> str:
 
 
 def _rigid_fit(structure: Structure, name: str, phi_b: np.ndarray, m_bb: np.ndarray):
-    """Mass-weighted rigid motion (6,) of body ``name`` about its centre and its 6x6 mass."""
+    """Mass-weighted rigid motion (6,) of body ``name`` about its centre and its 6x6 mass
+    (a point mass has no rotary inertia: its rotation is then zero)."""
     r = structure.rigid_motion(name)
     m6 = r.T @ m_bb @ r
-    q = np.linalg.solve(m6, r.T @ (m_bb @ phi_b))
+    q = np.linalg.lstsq(m6, r.T @ (m_bb @ phi_b), rcond=1e-12)[0]
     return q, m6, r
 
 
@@ -55,7 +58,7 @@ def dominant_motion(structure: Structure, name: str, phi_b: np.ndarray,
     m_bb = _block(structure.M, s)
     q, m6, r = _rigid_fit(structure, name, phi_b, m_bb)
     deforming = False
-    if isinstance(b, BeamDofs) and strain_energy > 0:
+    if isinstance(b, BeamPart) and strain_energy > 0:
         deforming = float(phi_b @ _block(structure.K, s) @ phi_b) > 0.5 * strain_energy
     if not deforming:
         parts = q**2 * np.diag(m6)
@@ -76,7 +79,7 @@ def dominant_motion(structure: Structure, name: str, phi_b: np.ndarray,
     return f"bending ({direction_name(lam[k])})"
 
 
-def _gyration2(structure: Structure, b: BeamDofs) -> float:
+def _gyration2(structure: Structure, b: BeamPart) -> float:
     body = structure.model.body(b.name)
     return (body.section.Iy + body.section.Iz) / body.section.A
 
@@ -92,46 +95,118 @@ def label_mode(structure: Structure, phi: np.ndarray, omega2: float) -> str:
     return f"{name}: {dominant_motion(structure, name, phi[b.start:b.stop], omega2)}"
 
 
-def describe_free_motions(structure: Structure, null: np.ndarray) -> list[str]:
-    """Sentences for a mass-normalised basis ``null`` (n, r) of free rigid-body motions."""
-    m = structure.M
+_MOTION = ("translation along X", "translation along Y", "translation along Z",
+           "rotation about X", "rotation about Y", "rotation about Z")
+
+
+def _in_span(v: np.ndarray, basis: np.ndarray) -> bool:
+    if basis.shape[1] == 0:
+        return False
+    res = v - basis @ (basis.T @ v)
+    return float(np.linalg.norm(res)) <= 1e-6 * float(np.linalg.norm(v))
+
+
+def _remove(basis: np.ndarray, found: list[np.ndarray]) -> np.ndarray:
+    """Orthonormal basis of the part of span(basis) orthogonal to the vectors found."""
+    if not found or basis.shape[1] == 0:
+        return basis
+    f = np.linalg.qr(np.column_stack(found))[0]
+    rest = basis - f @ (f.T @ basis)
+    u, sv, _ = np.linalg.svd(rest, full_matrices=False)
+    return u[:, sv > 1e-6]
+
+
+def describe_free_motions(structure: Structure, null: np.ndarray, names: list[str], m,
+                          r: np.ndarray) -> list[str]:
+    """Sentences for the free motions ``null`` (orthonormal, rigid coordinates: six per body
+    in the order of ``names``, rotations scaled to lengths; ``r`` maps them to the DOF).
+
+    First each body's own free motions, then motions of groups of bodies moving together as
+    one rigid assembly (translations, rotations about its centre of mass), then whatever is
+    left by the body and motion that dominate it. Each free direction is named once.
+    """
+    from .mechanism import length_scale
+
+    ell = length_scale(structure)
     sentences: list[str] = []
-    singles = []  # full-space vectors of one body's free motions
-    for name, b in structure.bodies.items():
-        r = np.zeros((structure.n_dof, 6))
-        r[b.start:b.stop] = structure.rigid_motion(name)
-        free = []
-        for k in range(6):
-            v = r[:, k]
-            mv = m @ v
-            c = null.T @ mv
-            if c @ c > 0.99 * (v @ mv):
-                free.append(k)
-                singles.append(v / np.sqrt(v @ mv))
-        if free:
-            words = [f"translation along {'XYZ'[k]}" for k in free if k < 3]
-            words += [f"rotation about {'XYZ'[k - 3]}" for k in free if k >= 3]
-            sentences.append(f"body {name!r} is free in " + ", ".join(words))
     rest = null
-    if singles:
-        s = np.column_stack(singles)
-        # remove the span of the single-body motions (M-orthogonal projection)
-        ms = m @ s
-        coef = np.linalg.lstsq(s.T @ ms, ms.T @ rest, rcond=None)[0]
-        rest = rest - s @ coef
-    if rest.size:
-        # what is left of the M-orthonormal null basis after removing single-body motions
-        gram = rest.T @ (m @ rest)
-        lam, vec = np.linalg.eigh(0.5 * (gram + gram.T))
-        for i in np.flatnonzero(lam > 1e-6):
-            phi = rest @ vec[:, i] / np.sqrt(lam[i])
-            energies = body_energies(structure, phi)
-            movers = sorted((n for n, e in energies.items() if e > 0.05),
-                            key=lambda n: -energies[n])
-            main = structure.bodies[movers[0]]
-            how = dominant_motion(structure, movers[0], phi[main.start:main.stop])
-            how = how.replace("translation ", "translation along ")
-            who = ", ".join(repr(n) for n in movers)
-            sentences.append(f"bodies {who} are free together in {how}" if len(movers) > 1
-                             else f"body {who} is free in {how}")
+    n = len(names)
+    for i, name in enumerate(names):
+        found, words = [], []
+        for k in range(6):
+            e = np.zeros(6 * n)
+            e[6 * i + k] = 1.0
+            if _in_span(e, rest):
+                found.append(e)
+                words.append(_MOTION[k])
+        if found:
+            sentences.append(f"body {name!r} is free in " + ", ".join(words))
+            rest = _remove(rest, found)
+    if rest.shape[1] == 0:
+        return sentences
+    part = np.linalg.norm(rest.reshape(n, 6, -1), axis=(1, 2))
+    movers = [i for i in range(n) if part[i] > 1e-6 * part.max()]
+    groups = _groups(structure, [names[i] for i in movers])
+    index = {nm: i for i, nm in enumerate(names)}
+    for group in groups:
+        parts = [structure.parts[g] for g in group]
+        mass = np.array([p.mass for p in parts])
+        c = (mass[:, None] * np.array([p.centre for p in parts])).sum(0) / mass.sum()
+        found, words = [], []
+        for k in range(6):
+            v = np.zeros(6 * n)
+            for g, p in zip(group, parts):
+                t = offset_transform(p.centre - c)  # motion about c, seen at the centre of p
+                z = t[:, k].copy()
+                z[3:] *= ell
+                v[6 * index[g]: 6 * index[g] + 6] = z
+            v /= np.linalg.norm(v)
+            if _in_span(v, rest):
+                found.append(v)
+                words.append(_MOTION[k])
+        if found:
+            who = ", ".join(repr(g) for g in group)
+            sentences.append((f"bodies {who} are free together in " if len(group) > 1 else
+                              f"body {who} is free in ") + ", ".join(words))
+            rest = _remove(rest, found)
+    for k in range(rest.shape[1]):
+        phi = r @ rest[:, k]
+        energies = body_energies(structure, phi)
+        who = sorted((nm for nm, e in energies.items() if e > 0.05), key=lambda nm: -energies[nm])
+        main = structure.bodies[who[0]]
+        how = dominant_motion(structure, who[0], phi[main.start:main.stop])
+        how = how.replace("translation ", "translation along ")
+        how = {"roll": "rotation about X", "pitch": "rotation about Y",
+               "yaw": "rotation about Z"}.get(how, how)
+        names_ = ", ".join(repr(nm) for nm in who)
+        sentences.append(f"bodies {names_} are free together in {how}" if len(who) > 1
+                         else f"body {names_} is free in {how}")
     return sentences
+
+
+def _groups(structure: Structure, bodies: list[str]) -> list[list[str]]:
+    """``bodies`` split into groups connected by joints (in model order)."""
+    from .structure import attachment_sides
+
+    links: dict[str, set[str]] = {b: set() for b in bodies}
+    sides: dict[str, set[str]] = {}
+    for key, body, _, _ in attachment_sides(structure.model):
+        if key[0] == "joint":
+            sides.setdefault(key[1], set()).add(body)
+    for members in sides.values():
+        for a in members & set(bodies):
+            links[a] |= members & set(bodies)
+    out, seen = [], set()
+    for b in bodies:
+        if b in seen:
+            continue
+        stack, comp = [b], []
+        while stack:
+            x = stack.pop()
+            if x in seen:
+                continue
+            seen.add(x)
+            comp.append(x)
+            stack.extend(links[x] - seen)
+        out.append([x for x in bodies if x in comp])
+    return out

@@ -3,21 +3,23 @@
 A pose only moves bodies rigidly. A joint point on a body couples to that body's DOF through
 an *attachment*: the (6, k) matrix ``G`` that maps the body's DOF ``dofs`` to the motion
 ``[u; theta]`` of the point. On a rigid body this is the rigid offset from its centre; on a
-beam it is the beam's own shape functions at the point's position along the axis, in the
-element that contains it, followed by the rigid offset from the axis to the point. Moving an
-axis changes these small matrices only: the mesh never changes.
+beam it is the field of the element that contains the point — the element's own shape
+functions plus the bubbles of the attachment points inside it
+(:mod:`machdyn.elements.interior`), which make an interior point as accurate as a node —
+followed by the rigid offset from the axis to the point. Moving an axis changes these small
+matrices and the bubbles' mass coupling only: the mesh and the DOF count never change.
 """
 
 from __future__ import annotations
 
+import enum
 from dataclasses import dataclass
-from functools import lru_cache
 
 import numpy as np
 
-from .elements.beam import beam_shape
-from .elements.rigid import offset_transform
-from .errors import ModelError, PoseError
+from .bodies import BeamPart
+from .errors import PoseError
+from .joints.linear import ScrewAt
 from .model.core import (
     GROUND,
     BallScrewJoint,
@@ -26,10 +28,15 @@ from .model.core import (
     Model,
     SpringJoint,
 )
-from .structure import BeamDofs, Structure
+from .structure import Structure
 
-#: A point may lie this far (m) beyond a beam's end and still attach to it.
-END_TOLERANCE = 1e-9
+
+class ConnectionKind(str, enum.Enum):
+    """What a joint element is (its value is the word used in files and JSON)."""
+
+    CARRIAGE = "carriage"
+    SPRING = "spring"
+    SCREW = "screw"
 
 
 @dataclass(frozen=True)
@@ -46,15 +53,16 @@ class Attachment:
 class Connection:
     """A joint element at this pose: ``delta = B @ q[dofs]`` in the joint frame.
 
-    ``kind`` is ``"carriage"``, ``"spring"`` or ``"screw"``; ``joint`` the model joint it
-    comes from; ``length`` the distance (m) from the screw's fixed bearing to the nut and
-    ``sense`` +1 if the screw direction points from the bearing to the nut, else -1 (so that
-    ``sense * f[0]`` is the shaft's tension).
+    ``law.evaluate(delta) -> (f, K)`` gives the internal force and tangent stiffness (for a
+    ball screw the law is bound to the nut's position at this pose). ``length`` is the
+    distance (m) from a screw's fixed bearing to the nut and ``sense`` +1 if the screw
+    direction points from the bearing to the nut, else -1 (``sense * f[0]`` is the shaft's
+    tension).
     """
 
     name: str
     joint: str
-    kind: str
+    kind: ConnectionKind
     dofs: np.ndarray
     B: np.ndarray
     frame: np.ndarray
@@ -66,20 +74,30 @@ class Connection:
 
 @dataclass(frozen=True)
 class Constraint:
-    """A rigid joint at this pose: ``C @ q[dofs] = 0`` (6 rows)."""
+    """A rigid joint at this pose: ``C @ q[dofs] = 0`` (one row per held motion);
+    ``side_a``/``side_b`` are the DOF of its two bodies' attachments."""
 
     name: str
     dofs: np.ndarray
     C: np.ndarray
+    side_a: np.ndarray
+    side_b: np.ndarray
 
 
 @dataclass(frozen=True)
 class Placement:
+    """The machine at one pose.
+
+    ``interior`` holds the pose-dependent triplets ``(rows, cols, k, m)`` of the bubbles of
+    attachment points inside beam elements (added to the structure's matrices).
+    """
+
     pose: dict[str, float]
     offsets: dict[str, np.ndarray]
     connections: tuple[Connection, ...]
     constraints: tuple[Constraint, ...]
     points: dict[str, Attachment]
+    interior: tuple
 
 
 def check_pose(model: Model, pose: dict[str, float] | None) -> dict[str, float]:
@@ -93,10 +111,13 @@ def check_pose(model: Model, pose: dict[str, float] | None) -> dict[str, float]:
     full = {}
     for a in model.axes:
         v = float(pose.get(a.name, min(max(0.0, a.min), a.max)))
-        if not (a.min - 1e-12 <= v <= a.max + 1e-12):
+        if not np.isfinite(v):
+            raise PoseError(f"axis {a.name} = {v} is not a finite position (m)")
+        span = max(abs(a.min), abs(a.max), 1.0)
+        if not (a.min - 1e-12 * span <= v <= a.max + 1e-12 * span):
             raise PoseError(f"axis {a.name} = {v:g} m is outside its travel "
                             f"[{a.min:g}, {a.max:g}] m")
-        full[a.name] = v
+        full[a.name] = min(max(v, a.min), a.max)
     return full
 
 
@@ -118,29 +139,73 @@ def body_offsets(model: Model, pose: dict[str, float]) -> dict[str, np.ndarray]:
     return {b.name: offset(b.name) for b in model.bodies} | {GROUND: np.zeros(3)}
 
 
+def _frame(e1, e3=None) -> np.ndarray:
+    """Rows e1, e2, e3 of a joint frame: e1 given, e3 given (e2 = e3 x e1) or any."""
+    x = np.asarray(e1, float)
+    x = x / np.linalg.norm(x)
+    if e3 is None:  # any two unit vectors perpendicular to x
+        trial = np.eye(3)[np.argmin(np.abs(x))]
+        y = np.cross(x, trial)
+        y /= np.linalg.norm(y)
+        return np.vstack([x, y, np.cross(x, y)])
+    z = np.asarray(e3, float)
+    z = z / np.linalg.norm(z)
+    return np.vstack([x, np.cross(z, x), z])
+
+
+def guide_frame(direction, normal) -> np.ndarray:
+    """Rows e1 (along the rail), e2 = e3 x e1 (lateral), e3 (normal)."""
+    return _frame(direction, normal)
+
+
+def screw_frame(direction) -> np.ndarray:
+    """Rows: the screw axis first, then two perpendicular unit vectors."""
+    return _frame(direction)
+
+
+def _interior(structure: Structure, off: dict) -> tuple[dict, tuple]:
+    """Bubble blocks of every beam at this pose, and their triplets ``(rows, cols, k, m)``."""
+    blocks: dict[str, dict] = {}
+    rows, cols, kv, mv = [], [], [], []
+    for name, part in structure.parts.items():
+        if not isinstance(part, BeamPart) or not part.slots:
+            continue
+        ex = part.frame[0]
+        pos = np.array([s.s0 + float((off[s.mover] - off[name]) @ ex) for s in part.slots])
+        pos = np.clip(pos, 0.0, part.length)
+        per_element = part.interior_blocks(pos)
+        blocks[name] = per_element
+        t12 = part.transform
+        for e, (ks, blk) in per_element.items():
+            sd = np.concatenate([part.slots[k].dofs for k in ks])
+            ed = part.element_dofs(e)
+            meb = t12.T @ blk.M_eb
+            for r, c, k, m in ((ed, sd, None, meb), (sd, ed, None, meb.T),
+                               (sd, sd, blk.K_bb - np.eye(sd.size), blk.M_bb)):
+                rows.append(np.repeat(r, c.size)), cols.append(np.tile(c, r.size))
+                kv.append(np.zeros(m.size) if k is None else k.ravel()), mv.append(m.ravel())
+    if not rows:
+        empty = np.zeros(0, dtype=int)
+        return blocks, (empty, empty, np.zeros(0), np.zeros(0))
+    return blocks, tuple(np.concatenate(x) for x in (rows, cols, kv, mv))
+
+
 def attach(structure: Structure, body: str, point: np.ndarray, offset: np.ndarray,
-           what: str) -> Attachment:
-    """Attachment of the world point ``point`` to ``body`` displaced by ``offset``."""
-    if body == GROUND or body not in structure.bodies:
+           what: str, key: tuple = (), interior: dict | None = None) -> Attachment:
+    """Attachment of the world point ``point`` to ``body`` displaced by ``offset``.
+
+    ``key`` names the attachment (see :func:`machdyn.structure.attachment_sides`) so that a
+    point inside a beam element couples through its slot's bubbles.
+    """
+    part = structure.parts.get(body)
+    if body == GROUND or part is None:
         return Attachment(body, np.zeros(0, dtype=int), np.zeros((6, 0)), point)
-    b = structure.bodies[body]
-    if not isinstance(b, BeamDofs):
-        return Attachment(body, b.dofs, offset_transform(point - (b.centre + offset)), point)
-    start = b.nodes[0] + offset
-    ex = b.frame[0]
-    n_el = len(b.nodes) - 1
-    length = b.element_length * n_el
-    s = float((point - start) @ ex)
-    if s < -END_TOLERANCE or s > length + END_TOLERANCE:
-        raise ModelError(f"{what} at {np.round(point, 6).tolist()} m lies outside beam "
-                         f"{body!r} (position {s:.6g} m along an axis of length {length:.6g} m)")
-    s = min(max(s, 0.0), length)
-    e = min(int(s / b.element_length), n_el - 1)
-    xi = s / b.element_length - e
-    n_local = beam_shape(b.element_length, xi, b.phi_y, b.phi_z)
-    t12 = b.transform
-    g = offset_transform(point - (start + s * ex)) @ (t12[:6, :6].T @ n_local @ t12)
-    return Attachment(body, np.arange(b.start + 6 * e, b.start + 6 * e + 12), g, point)
+    if isinstance(part, BeamPart):
+        slot = structure.slot_of.get(key, (None, None))[1]
+        dofs, g = part.attach(point, offset, (interior or {}).get(body, {}), what, slot)
+    else:
+        dofs, g = part.attach(point, offset, None, what)
+    return Attachment(body, dofs, g, point)
 
 
 def relative(a: Attachment, b: Attachment, frame: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -155,92 +220,110 @@ def relative(a: Attachment, b: Attachment, frame: np.ndarray) -> tuple[np.ndarra
     return uniq, lam6 @ gu
 
 
-@lru_cache(maxsize=1024)
-def _frame(e1: tuple, e3: tuple | None) -> np.ndarray:
-    x = np.asarray(e1) / np.linalg.norm(e1)
-    if e3 is None:  # any two unit vectors perpendicular to x
-        trial = np.eye(3)[np.argmin(np.abs(x))]
-        y = np.cross(x, trial)
-        y /= np.linalg.norm(y)
-        fr = np.vstack([x, y, np.cross(x, y)])
-    else:
-        z = np.asarray(e3) / np.linalg.norm(e3)
-        fr = np.vstack([x, np.cross(z, x), z])
-    fr.flags.writeable = False
-    return fr
+def rigid_joint(structure: Structure, j: FixedJoint, off: dict,
+                interior: dict) -> Constraint:
+    """The constraint rows of a fixed joint (held motions in its frame) at offsets ``off``."""
+    p = np.asarray(j.at, float) + off[j.body_b]
+    what = f"joint {j.name!r}"
+    key = ("joint", j.name, "")
+    a = attach(structure, j.body_a, p, off[j.body_a], what, key + ("a",), interior)
+    b = attach(structure, j.body_b, p, off[j.body_b], what, key + ("b",), interior)
+    dofs, c = relative(a, b, np.asarray(j.frame, float))
+    return Constraint(j.name, dofs, c[list(j.held)], a.dofs, b.dofs)
 
 
-def guide_frame(direction, normal) -> np.ndarray:
-    """Rows e1 (along the rail), e2 = e3 x e1 (lateral), e3 (normal); read-only, cached."""
-    return _frame(tuple(map(float, direction)), tuple(map(float, normal)))
+def interior_at(structure: Structure, off: dict) -> dict:
+    """Bubble blocks of every beam at the body offsets ``off`` (see :func:`place`)."""
+    return _interior(structure, off)[0]
 
 
-def screw_frame(direction) -> np.ndarray:
-    """Rows: the screw axis first, then two perpendicular unit vectors; read-only, cached."""
-    return _frame(tuple(map(float, direction)), None)
+def joint_frames(model: Model) -> dict[str, np.ndarray]:
+    """The frame (rows e1, e2, e3) of every joint (pose-independent for linear axes)."""
+    out = {}
+    for j in model.joints:
+        if isinstance(j, (SpringJoint, FixedJoint)):
+            out[j.name] = np.asarray(j.frame, float)
+        elif isinstance(j, LinearGuide):
+            out[j.name] = guide_frame(j.direction, j.normal)
+        elif isinstance(j, BallScrewJoint):
+            out[j.name] = screw_frame(j.direction)
+    return out
 
 
-def _coupling(structure: Structure, key: tuple, body_a: str, pa: np.ndarray, body_b: str,
-              pb: np.ndarray, off: dict, frame: np.ndarray, what: str):
-    """``(dofs, B)`` of a joint between point ``pa`` on ``body_a`` and ``pb`` on ``body_b``.
+def _joint_points(j, off: dict, frames: dict):
+    """``(key, body_a, point_a, body_b, point_b, frame, what)`` of each joint element."""
+    if isinstance(j, SpringJoint):
+        p = np.asarray(j.at, float) + off[j.body_b]
+        yield (("joint", j.name, ""), j.body_a, p, j.body_b, p, frames[j.name],
+               f"joint {j.name!r}")
+    elif isinstance(j, LinearGuide):
+        fr = frames[j.name]
+        for c in j.carriages:
+            p = np.asarray(c.at, float) + off[j.carriage_body]
+            yield (("joint", j.name, c.name), j.rail_body, p, j.carriage_body, p, fr,
+                   f"carriage {c.name!r} of guide {j.name!r}")
+    elif isinstance(j, BallScrewJoint):
+        pn = np.asarray(j.nut, float) + off[j.nut_body]
+        pb = np.asarray(j.bearing, float) + off[j.screw_body]
+        yield (("joint", j.name, ""), j.screw_body, pb, j.nut_body, pn, frames[j.name],
+               f"ball screw {j.name!r}")
 
-    The result depends only on where the points sit on their bodies, so it is memoised on
-    the structure by those body-frame positions, to the bit: a hit returns exactly what a
-    new computation would (results never depend on what was computed before).
-    """
-    memo = (key, body_a, (pa - off[body_a]).tobytes(), body_b, (pb - off[body_b]).tobytes())
-    hit = structure.couplings.get(memo)
-    if hit is None:
-        a = attach(structure, body_a, pa, off[body_a], what)
-        b = attach(structure, body_b, pb, off[body_b], what)
-        hit = relative(a, b, frame)
-        if len(structure.couplings) > 100_000:  # a very long sweep: keep memory bounded
-            structure.couplings.clear()
-        structure.couplings[memo] = hit
-    return hit
+
+def couplings_at(structure: Structure, off: dict, interior: dict, keys) -> dict:
+    """``{key: (dofs, B)}`` of the joint elements named by ``keys`` at offsets ``off``."""
+    out = {}
+    for j in structure.model.joints:
+        for key, ba, pa, bb, pb, fr, what in _joint_points(j, off, structure.frames):
+            if key in keys:
+                a = attach(structure, ba, pa, off[ba], what, key + ("a",), interior)
+                b = attach(structure, bb, pb, off[bb], what, key + ("b",), interior)
+                out[key] = relative(a, b, fr)
+    return out
 
 
 def place(structure: Structure, pose: dict[str, float] | None = None) -> Placement:
-    """Put the machine at ``pose`` (axis name -> position, m) and couple every joint."""
+    """Put the machine at ``pose`` (axis name -> position, m) and couple every joint.
+
+    Rigid joints that no axis moves are the structure's (``static_constraints``); the
+    placement holds the others.
+    """
     model = structure.model
     pose = check_pose(model, pose)
     off = body_offsets(model, pose)
+    interior, trip = _interior(structure, off)
+
+    cached = structure.static_couplings
     conns: list[Connection] = []
     cons: list[Constraint] = []
+    static = {c.name for c in structure.static_constraints}
+    kinds = {SpringJoint: ConnectionKind.SPRING, LinearGuide: ConnectionKind.CARRIAGE,
+             BallScrewJoint: ConnectionKind.SCREW}
     for j in model.joints:
         if isinstance(j, FixedJoint):
-            p = np.asarray(j.at, float) + off[j.body_b]
-            dofs, c = _coupling(structure, (j.name,), j.body_a, p, j.body_b, p, off, np.eye(3),
-                                f"joint {j.name!r}")
-            cons.append(Constraint(j.name, dofs, c))
-        elif isinstance(j, SpringJoint):
-            p = np.asarray(j.at, float) + off[j.body_b]
-            fr = np.asarray(j.frame, float)
-            dofs, bm = _coupling(structure, (j.name,), j.body_a, p, j.body_b, p, off, fr,
-                                 f"joint {j.name!r}")
-            conns.append(Connection(j.name, j.name, "spring", dofs, bm, fr, j.law, p))
-        elif isinstance(j, LinearGuide):
-            fr = guide_frame(j.direction, j.normal)
-            for c in j.carriages:
-                p = np.asarray(c.at, float) + off[j.carriage_body]
-                dofs, bm = _coupling(structure, (j.name, c.name), j.rail_body, p,
-                                     j.carriage_body, p, off, fr,
-                                     f"carriage {c.name!r} of guide {j.name!r}")
-                conns.append(Connection(c.name, j.name, "carriage", dofs, bm, fr, j.law, p))
-        elif isinstance(j, BallScrewJoint):
-            fr = screw_frame(j.direction)
-            pn = np.asarray(j.nut, float) + off[j.nut_body]
-            pb = np.asarray(j.bearing, float) + off[j.screw_body]
-            dofs, bm = _coupling(structure, (j.name,), j.screw_body, pb, j.nut_body, pn, off,
-                                 fr, f"ball screw {j.name!r}")
-            along = float((pn - pb) @ fr[0])
+            if j.name not in static:
+                cons.append(rigid_joint(structure, j, off, interior))
+            continue
+        kind = kinds[type(j)]
+        for key, ba, pa, bb, pb, fr, what in _joint_points(j, off, structure.frames):
+            hit = cached.get(key)
+            if hit is None:
+                a = attach(structure, ba, pa, off[ba], what, key + ("a",), interior)
+                b = attach(structure, bb, pb, off[bb], what, key + ("b",), interior)
+                hit = relative(a, b, fr)
+            dofs, bm = hit
+            name = key[2] or j.name
+            if kind is not ConnectionKind.SCREW:
+                conns.append(Connection(name, j.name, kind, dofs, bm, fr, j.law, pb))
+                continue
+            along = float((pb - pa) @ fr[0])
             try:
-                j.law.axial_stiffness(abs(along))
+                law = ScrewAt(j.law, abs(along))
             except ValueError as exc:
                 raise PoseError(f"ball screw {j.name!r} at pose {pose}: the nut is "
                                 f"{abs(along):.6g} m from the bearing: {exc}") from None
-            conns.append(Connection(j.name, j.name, "screw", dofs, bm, fr, j.law, pn,
-                                    abs(along), 1.0 if along >= 0 else -1.0))
+            conns.append(Connection(name, j.name, kind, dofs, bm, fr, law, pb, abs(along),
+                                    1.0 if along >= 0 else -1.0))
     points = {pt.name: attach(structure, pt.body, np.asarray(pt.at, float) + off[pt.body],
-                              off[pt.body], f"point {pt.name!r}") for pt in model.points}
-    return Placement(pose, off, tuple(conns), tuple(cons), points)
+                              off[pt.body], f"point {pt.name!r}", ("point", pt.name), interior)
+              for pt in model.points}
+    return Placement(pose, off, tuple(conns), tuple(cons), points, trip)

@@ -1,127 +1,168 @@
 """Pose-independent part of a machine: the DOF map and the bodies' own matrices.
 
-Bodies never change with the pose (they only translate with their axes), so their mass and
-stiffness blocks are assembled once here. Everything that depends on the pose lives in
-:mod:`machdyn.placement` and :mod:`machdyn.system`.
+Bodies never change with the pose (they only move rigidly with their axes), so their own
+mass and stiffness are assembled once here. Every attachment point that can lie inside a
+beam element gets six bubble DOF (a *slot*, :mod:`machdyn.elements.interior`), allocated
+here once, so the DOF count never changes with the pose. Everything that depends on the
+pose lives in :mod:`machdyn.placement` and :mod:`machdyn.system`.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
-from functools import cached_property
 
 import numpy as np
 import scipy.sparse as sp
 
-from .elements.beam import (
-    beam_frame,
-    beam_mass,
-    beam_stiffness,
-    element_transform,
-    shear_parameters,
+from .bodies import BUILDERS, NODE_TOLERANCE, BeamPart, Part
+from .model.core import (
+    GROUND,
+    BallScrewJoint,
+    BeamBody,
+    FixedJoint,
+    LinearGuide,
+    Model,
+    SpringJoint,
 )
-from .elements.rigid import offset_transform, rigid_mass
-from .model.core import BeamBody, BeamTheory, Ground, Model, RigidBody
 
 #: Systems with at most this many DOF are solved with dense LAPACK, larger ones sparse.
 DENSE_LIMIT = 2000
 
 
-@dataclass(frozen=True, eq=False)
-class BodyDofs:
-    """Where a body's nodes sit in the global DOF vector.
+def axis_chain(model: Model, body: str) -> tuple[str, ...]:
+    """The axes that carry ``body``, from its own axis down to the one on the ground."""
+    moved_by = {b: a for a in model.axes for b in a.moves}
+    chain = []
+    while body in moved_by:
+        a = moved_by[body]
+        chain.append(a.name)
+        body = a.on
+    return tuple(chain)
 
-    ``start`` is the index of its first DOF; the body owns ``6 * len(nodes)`` consecutive DOF.
-    ``nodes`` are the home coordinates (m), ``centre`` the body's centre of mass at home.
+
+def attachment_sides(model: Model):
+    """Every point where something attaches to a body, as ``(key, body, mover, at)``.
+
+    ``key`` names the attachment (``("joint", joint, carriage, side)`` or
+    ``("point", name)``), ``at`` is the point at the home pose (m) and ``mover`` the body it
+    belongs to (it moves with that body's axes).
     """
-
-    name: str
-    start: int
-    nodes: np.ndarray
-    centre: np.ndarray
-    mass: float
-
-    @cached_property
-    def rigid(self) -> np.ndarray:
-        """(n_dof, 6) map from a rigid motion about ``centre`` to this body's DOF."""
-        return np.vstack([offset_transform(x - self.centre) for x in self.nodes])
-
-    @property
-    def stop(self) -> int:
-        return self.start + 6 * len(self.nodes)
-
-    @property
-    def dofs(self) -> np.ndarray:
-        return np.arange(self.start, self.stop)
+    for j in model.joints:
+        if isinstance(j, (FixedJoint, SpringJoint)):
+            yield ("joint", j.name, "", "a"), j.body_a, j.body_b, j.at
+            yield ("joint", j.name, "", "b"), j.body_b, j.body_b, j.at
+        elif isinstance(j, LinearGuide):
+            for c in j.carriages:
+                yield ("joint", j.name, c.name, "a"), j.rail_body, j.carriage_body, c.at
+                yield ("joint", j.name, c.name, "b"), j.carriage_body, j.carriage_body, c.at
+        elif isinstance(j, BallScrewJoint):
+            yield ("joint", j.name, "", "a"), j.screw_body, j.screw_body, j.bearing
+            yield ("joint", j.name, "", "b"), j.nut_body, j.nut_body, j.nut
+    for pt in model.points:
+        yield ("point", pt.name), pt.body, pt.body, pt.at
 
 
-@dataclass(frozen=True, eq=False)
-class BeamDofs(BodyDofs):
-    """A beam's DOF plus what is needed to interpolate it anywhere along its axis."""
+def _slots(model: Model, beams: dict[str, BeamBody]):
+    """Slots of every beam: ``{beam: [(mover, s0)]}`` and ``{attachment key: (beam, slot)}``.
 
-    frame: np.ndarray = None  # (3, 3) rows: local x, y, z
-    element_length: float = 0.0
-    phi_y: float = 0.0
-    phi_z: float = 0.0
-
-    @cached_property
-    def transform(self) -> np.ndarray:
-        """(12, 12) global-to-local transformation of every element of this beam."""
-        return element_transform(self.frame)
-
-
-def _shear(body: BeamBody) -> tuple[float | None, float | None, float, float]:
-    """Shear areas (None for Euler–Bernoulli) and the shear parameters of one element."""
-    if body.theory is BeamTheory.EULER_BERNOULLI:
-        return None, None, 0.0, 0.0
-    s, m = body.section, body.material
-    le = body.length / body.elements
-    phi_y, phi_z = shear_parameters(le, m.E, m.G, s.Iy, s.Iz, s.Asy, s.Asz)
-    return s.Asy, s.Asz, phi_y, phi_z
-
-
-def beam_element_matrices(body: BeamBody) -> tuple[np.ndarray, np.ndarray]:
-    """Global-frame (12, 12) stiffness and mass of one element of ``body``."""
-    s, m = body.section, body.material
-    le = body.length / body.elements
-    asy, asz, _, _ = _shear(body)
-    k = beam_stiffness(le, m.E, m.G, s.A, s.Iy, s.Iz, s.J, Asy=asy, Asz=asz)
-    mm = beam_mass(le, m.density, s.A, s.Iy, s.Iz, Asy=asy, Asz=asz, E=m.E, G=m.G)
-    t = element_transform(beam_frame(body.start, body.end, body.orientation))
-    return t.T @ k @ t, t.T @ mm @ t
+    Points of one mover at one position along a beam share a slot. A point fixed to the beam
+    (or to a body that no axis moves relative to it) on a node needs none.
+    """
+    slots: dict[str, list[tuple[str, float]]] = {b: [] for b in beams}
+    slot_of: dict[tuple, tuple[str, int]] = {}
+    chains = {b.name: axis_chain(model, b.name) for b in model.bodies}
+    for key, body, mover, at in attachment_sides(model):
+        beam = beams.get(body)
+        if beam is None:
+            continue
+        if chains.get(mover, ()) == chains[body]:
+            mover = body  # never moves relative to the beam
+        a = np.asarray(beam.start, float)
+        ex = (np.asarray(beam.end, float) - a) / beam.length
+        s0 = float((np.asarray(at, float) - a) @ ex)
+        h = beam.length / beam.elements
+        if mover == body:
+            t = s0 / h
+            if abs(t - round(t)) <= NODE_TOLERANCE * max(1.0, abs(t)) or not (
+                    -1e-9 <= s0 <= beam.length + 1e-9):
+                continue  # on a node (or off the beam: placement reports it)
+        tol = 1e-12 * max(beam.length, 1.0)
+        for k, (mv, s) in enumerate(slots[body]):
+            if mv == mover and abs(s - s0) <= tol:
+                slot_of[key] = (body, k)
+                break
+        else:
+            slot_of[key] = (body, len(slots[body]))
+            slots[body].append((mover, s0))
+    return slots, slot_of
 
 
 @dataclass(frozen=True)
 class Structure:
     """The DOF map and the pose-independent mass and stiffness of all bodies.
 
-    ``M`` and ``K`` are dense arrays when ``n_dof <= DENSE_LIMIT``, else CSR matrices.
+    ``parts`` are the bodies with DOF (ground has none), by name. ``M`` and ``K`` are dense
+    arrays when ``dense``, else CSR matrices; bubble DOF have the identity as stiffness and
+    no mass here (their mass depends on where the attachment is: see placement).
+    ``slot_of`` maps an attachment key (see :func:`attachment_sides`) to its beam slot;
+    ``chains`` the axes that carry each body.
     """
 
     model: Model
-    bodies: dict[str, BodyDofs]
+    parts: dict[str, Part]
     n_dof: int
     M: np.ndarray | sp.csr_matrix
     K: np.ndarray | sp.csr_matrix
-    #: memo of joint couplings by where their points sit on their bodies (see placement):
-    #: a sweep recomputes only the couplings that its axes move.
-    couplings: dict = field(default_factory=dict, compare=False, repr=False)
+    slot_of: dict
+    chains: dict[str, tuple[str, ...]]
+    dense: bool
+    #: rigid joints that no axis moves, and their eliminations by cluster (computed once)
+    static_constraints: tuple = ()
+    eliminations: dict = field(default_factory=dict, repr=False)
+    #: the model's size (m), and the bodies' rigid motions with rotations scaled by it
+    #: (n_dof, 6 n_bodies): what mechanism checks are made of
+    length_scale: float = 1.0
+    rigid_coordinates: np.ndarray = field(default=None, repr=False)
+    #: rows (joint frame) of the motions each joint's law holds by its reference stiffness
+    held: dict = field(default_factory=dict, repr=False)
+    #: ``(dofs, B)`` of the joint elements whose two attachments never change with the pose
+    #: (each point fixed on its body, outside elements that moving attachments visit)
+    static_couplings: dict = field(default_factory=dict, repr=False)
+    #: every joint's frame (rows e1, e2, e3)
+    frames: dict = field(default_factory=dict, repr=False)
 
     @property
-    def dense(self) -> bool:
-        return not sp.issparse(self.K)
+    def bodies(self) -> dict[str, Part]:
+        return self.parts
 
     def rigid_motion(self, name: str) -> np.ndarray:
-        """(n_body_dof, 6) map from a rigid motion of body ``name`` about its centre to its DOF."""
-        return self.bodies[name].rigid
+        """(n_body_dof, 6) map from a rigid motion of body ``name`` about its centre."""
+        return self.parts[name].rigid_basis()
 
     def translation_field(self, direction: np.ndarray) -> np.ndarray:
         """Global DOF vector of a uniform translation ``direction`` of every body."""
         u = np.zeros(self.n_dof)
-        for b in self.bodies.values():
-            for i in range(len(b.nodes)):
-                u[b.start + 6 * i: b.start + 6 * i + 3] = direction
+        d = np.asarray(direction, float)
+        for p in self.parts.values():
+            u[p.start:p.stop] = p.rigid_basis()[:, :3] @ d
         return u
+
+    @property
+    def bubble_dofs(self) -> np.ndarray:
+        """Indices of all bubble DOF (internal to beam elements)."""
+        out = [s.dofs for p in self.parts.values() if isinstance(p, BeamPart) for s in p.slots]
+        return np.concatenate(out) if out else np.zeros(0, dtype=int)
+
+
+def to_matrix(rows, cols, vals, n: int, dense: bool):
+    """One assembly sink for triplets: a dense array or a CSR matrix (duplicates add)."""
+    if dense:
+        out = np.zeros(n * n)
+        if len(vals):
+            np.add.at(out, np.asarray(rows) * n + np.asarray(cols), vals)
+        return out.reshape(n, n)
+    return sp.coo_matrix((vals, (rows, cols)), shape=(n, n)).tocsr()
 
 
 def prepare(model: Model, dense: bool | None = None) -> Structure:
@@ -130,48 +171,110 @@ def prepare(model: Model, dense: bool | None = None) -> Structure:
     ``dense`` chooses dense LAPACK (True) or sparse (False) matrices for everything that
     follows; by default dense up to ``DENSE_LIMIT`` DOF.
     """
-    bodies: dict[str, BodyDofs] = {}
-    rows, cols, kv, mv = [], [], [], []
+    beams = {b.name: b for b in model.bodies if isinstance(b, BeamBody)}
+    slots, slot_of = _slots(model, beams)
+    parts: dict[str, Part] = {}
     start = 0
     for body in model.bodies:
-        if isinstance(body, Ground):
+        build = BUILDERS.get(type(body))
+        if build is None:  # ground
             continue
-        if isinstance(body, RigidBody):
-            com = np.asarray(body.com, dtype=float)
-            bodies[body.name] = BodyDofs(body.name, start, com[None, :], com, body.mass)
-            m6 = rigid_mass(body.mass, np.asarray(body.inertia, dtype=float))
-            idx = np.arange(start, start + 6)
-            r, c = np.meshgrid(idx, idx, indexing="ij")
-            rows.append(r.ravel()), cols.append(c.ravel())
-            kv.append(np.zeros(36)), mv.append(m6.ravel())
-            start += 6
-        elif isinstance(body, BeamBody):
-            a, b = np.asarray(body.start, float), np.asarray(body.end, float)
-            n = body.elements
-            nodes = a + np.linspace(0.0, 1.0, n + 1)[:, None] * (b - a)
-            _, _, phi_y, phi_z = _shear(body)
-            bodies[body.name] = BeamDofs(
-                body.name, start, nodes, 0.5 * (a + b), body.mass,
-                frame=beam_frame(body.start, body.end, body.orientation),
-                element_length=body.length / n, phi_y=phi_y, phi_z=phi_z)
-            ke, me = beam_element_matrices(body)
-            for e in range(n):
-                idx = np.arange(start + 6 * e, start + 6 * e + 12)
-                r, c = np.meshgrid(idx, idx, indexing="ij")
-                rows.append(r.ravel()), cols.append(c.ravel())
-                kv.append(ke.ravel()), mv.append(me.ravel())
-            start += 6 * (n + 1)
-        else:  # pragma: no cover - the model types are closed
-            raise TypeError(f"unknown body type {type(body).__name__}")
+        part = build(body, start, slots.get(body.name, ()))
+        parts[body.name] = part
+        start = part.stop
     n_dof = start
-    if rows:
-        rows_a, cols_a = np.concatenate(rows), np.concatenate(cols)
-        kk = sp.coo_matrix((np.concatenate(kv), (rows_a, cols_a)), shape=(n_dof, n_dof)).tocsr()
-        mm = sp.coo_matrix((np.concatenate(mv), (rows_a, cols_a)), shape=(n_dof, n_dof)).tocsr()
-    else:
-        kk = mm = sp.csr_matrix((0, 0))
     if dense is None:
         dense = n_dof <= DENSE_LIMIT
-    if dense:
-        kk, mm = kk.toarray(), mm.toarray()
-    return Structure(model, bodies, n_dof, mm, kk)
+    trip = [p.own_matrices() for p in parts.values()]
+    if trip:
+        rows, cols, kv, mv = (np.concatenate(x) for x in zip(*trip))
+    else:
+        rows = cols = np.zeros(0, dtype=int)
+        kv = mv = np.zeros(0)
+    kk = to_matrix(rows, cols, kv, n_dof, dense)
+    mm = to_matrix(rows, cols, mv, n_dof, dense)
+    chains = {b.name: axis_chain(model, b.name) for b in model.bodies} | {GROUND: ()}
+    from .placement import joint_frames
+
+    structure = Structure(model, parts, n_dof, mm, kk, slot_of, chains, dense,
+                          frames=joint_frames(model))
+    structure = _with_mechanism_data(structure)
+    structure = _with_static_couplings(structure)
+    return _with_static_constraints(structure)
+
+
+def static_side(structure: Structure, key: tuple, body: str, mover: str) -> bool:
+    """Whether an attachment is the same at every pose: the ground, or a point fixed on its
+    body that no moving attachment's bubbles can reach."""
+    if body == GROUND or body not in structure.parts:
+        return True
+    if structure.chains[mover] != structure.chains[body]:
+        return False
+    part = structure.parts[body]
+    if isinstance(part, BeamPart) and key in structure.slot_of:
+        return all(s.mover == body for s in part.slots)
+    return True
+
+
+def _with_static_couplings(structure: Structure) -> Structure:
+    from .placement import body_offsets, check_pose, couplings_at, interior_at
+
+    sides: dict[tuple, bool] = {}
+    for key, body, mover, _ in attachment_sides(structure.model):
+        sides[key] = static_side(structure, key, body, mover)
+    keys = {k[:3] for k in sides if k[0] == "joint"}
+    static = {k for k in keys if sides.get(k + ("a",), True) and sides.get(k + ("b",), True)}
+    if not static:
+        return structure
+    model = structure.model
+    off = body_offsets(model, check_pose(model, {}))
+    try:
+        found = couplings_at(structure, off, interior_at(structure, off), static)
+    except Exception:  # noqa: BLE001 - off the body at home: placement reports it per pose
+        return structure
+    return dataclasses.replace(structure, static_couplings=found)
+
+
+def _with_mechanism_data(structure: Structure) -> Structure:
+    from .mechanism import held_rows
+
+    parts = structure.parts
+    pts = np.vstack([p.nodes for p in parts.values()]) if parts else np.zeros((1, 3))
+    ell = max(float(np.linalg.norm(np.ptp(pts, axis=0))), 1e-3)
+    r = np.zeros((structure.n_dof, 6 * len(parts)))
+    scale = np.array([1.0, 1.0, 1.0, 1 / ell, 1 / ell, 1 / ell])
+    for i, p in enumerate(parts.values()):
+        r[p.start:p.stop, 6 * i:6 * i + 6] = p.rigid_basis() * scale
+    r.flags.writeable = False
+    held = {}
+    for j in structure.model.joints:
+        if isinstance(j, BallScrewJoint):  # a screw holds its axis only
+            held[j.name] = np.eye(6)[:1]
+        elif isinstance(j, (SpringJoint, LinearGuide)):
+            ref = j.law.reference_stiffness()
+            held[j.name] = held_rows(ref, ref, ell)
+    return dataclasses.replace(structure, length_scale=ell, rigid_coordinates=r, held=held)
+
+
+def _with_static_constraints(structure: Structure) -> Structure:
+    """Eliminate once the rigid joints whose two bodies no axis moves relative to each other
+    (and whose beams carry no moving attachment, which could change their bubbles)."""
+    from .placement import body_offsets, check_pose, interior_at, rigid_joint
+    from .system import clusters, eliminate
+
+    model = structure.model
+    moving_beams = {n for n, p in structure.parts.items() if isinstance(p, BeamPart)
+                    and any(s.mover != n for s in p.slots)}
+    fixed = [j for j in model.joints if isinstance(j, FixedJoint)
+             and structure.chains[j.body_a] == structure.chains[j.body_b]
+             and not {j.body_a, j.body_b} & moving_beams]
+    if not fixed:
+        return structure
+    off = body_offsets(model, check_pose(model, {}))
+    interior = interior_at(structure, off)
+    cons = tuple(rigid_joint(structure, j, off, interior) for j in fixed)
+    elims = {}
+    for group in clusters(list(cons), structure.n_dof):
+        e = eliminate(group, structure)
+        elims[e.names] = e
+    return dataclasses.replace(structure, static_constraints=cons, eliminations=elims)

@@ -1,8 +1,11 @@
 """The linear system at one pose and operating point: M, K and the constraint map.
 
-Rigid joints are eliminated exactly, not by penalty: the constraint rows ``C q = 0`` are
-grouped into independent clusters of DOF, and the null space of each cluster's rows (by SVD)
-gives ``q = T q_r``. DOF that no rigid joint touches keep their own column of ``T``.
+Rigid joints are eliminated exactly, not by penalty, by master–slave elimination: the
+constraint rows ``C q = 0`` are grouped into clusters of DOF that share a row; in each
+cluster a set of *slave* DOF is chosen once by a fixed preference (the DOF of the second
+body of each joint first, then the first body's, nodes before bubbles) and expressed by the
+others, ``q_s = X q_m``. The choice does not depend on the pose, so ``T`` is continuous in
+it; clusters whose joints no axis moves are eliminated once per structure.
 """
 
 from __future__ import annotations
@@ -14,24 +17,32 @@ import scipy.linalg as la
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
-from .placement import Connection, Placement
-from .structure import Structure
+from .errors import MachdynError
+from .placement import Connection, Constraint, Placement
+from .structure import Structure, to_matrix
+
+#: Relative size (of a column scaled to unit length) below which a constraint column adds
+#: nothing to the columns already chosen as slaves: a geometric, not a stiffness, decision.
+RANK_TOLERANCE = 1e-9
 
 
 @dataclass(frozen=True)
 class System:
     """Mass and stiffness at one pose (full DOF space) and the reduction ``q = T q_r``.
 
-    ``tangents`` holds the 6x6 joint-frame tangent stiffness used for every connection, in
-    the order of ``placement.connections``.
+    ``T`` is None when there are no rigid joints (``q_r = q``). ``tangents`` holds the 6x6
+    joint-frame tangent stiffness used for every connection, in the order of
+    ``placement.connections``.
     """
 
     structure: Structure
     placement: Placement
     M: np.ndarray | sp.csr_matrix
     K: np.ndarray | sp.csr_matrix
-    T: np.ndarray | sp.csr_matrix
+    T: np.ndarray | sp.csr_matrix | None
     tangents: tuple[np.ndarray, ...]
+    #: the DOF kept by the rigid-joint elimination: ``q_r = q[kept]`` (None: all)
+    kept: np.ndarray | None = None
 
     @property
     def dense(self) -> bool:
@@ -43,11 +54,23 @@ class System:
 
     @property
     def n_free(self) -> int:
-        return self.T.shape[1]
+        return self.n_dof if self.T is None else self.T.shape[1]
+
+    def expand(self, x):
+        """Full-space vectors ``T @ x_r``."""
+        return x if self.T is None else self.T @ x
+
+    def restrict(self, f):
+        """Reduced loads ``T' f``."""
+        return f if self.T is None else self.T.T @ f
+
+    def coordinates(self, q):
+        """Reduced coordinates of full-space vectors that satisfy the rigid joints."""
+        return q if self.kept is None else q[self.kept]
 
     def reduced(self) -> tuple:
-        """``(M_r, K_r) = (T' M T, T' K T)``; without rigid joints ``T = I``."""
-        if not self.placement.constraints:
+        """``(M_r, K_r) = (T' M T, T' K T)``."""
+        if self.T is None:
             return self.M, self.K
         t = self.T
         return t.T @ self.M @ t, t.T @ self.K @ t
@@ -55,88 +78,166 @@ class System:
 
 def connection_tangent(c: Connection, delta: np.ndarray | None = None) -> np.ndarray:
     """Joint-frame 6x6 tangent stiffness of one connection at relative motion ``delta``."""
-    if c.kind == "screw":
-        k = np.zeros((6, 6))
-        k[0, 0] = c.law.axial_stiffness(c.length)
-        return k
     return c.law.evaluate(np.zeros(6) if delta is None else delta)[1]
 
 
-def constraint_map(structure: Structure, placement: Placement):
-    """``T`` (n, n_r) whose columns span the motions allowed by the rigid joints."""
-    n = structure.n_dof
-    dense = structure.dense
-    if not placement.constraints:
-        return np.eye(n) if dense else sp.identity(n, format="csr")
+def joint_triplets(conns, tangents):
+    """``(rows, cols, vals)`` of ``B' K_t B`` of every connection."""
     rows, cols, vals = [], [], []
-    r0 = 0
-    for c in placement.constraints:
-        rr, cc = np.meshgrid(np.arange(r0, r0 + c.C.shape[0]), c.dofs, indexing="ij")
-        rows.append(rr.ravel()), cols.append(cc.ravel()), vals.append(c.C.ravel())
-        r0 += c.C.shape[0]
-    cmat = sp.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                         shape=(r0, n)).tocsc()
-    involved = np.flatnonzero(np.diff(cmat.indptr))
-    # clusters: DOF linked through a shared constraint row
-    sub = cmat[:, involved]
-    pattern = (abs(sub.T) @ abs(sub)) != 0
-    n_comp, label = connected_components(pattern, directed=False)
-    free = np.setdiff1d(np.arange(n), involved)
-    t_rows, t_cols, t_vals = [free], [np.arange(len(free))], [np.ones(len(free))]
-    col = len(free)
-    csr = cmat.tocsr()
-    for k in range(n_comp):
-        dofs = involved[label == k]
-        block = csr[:, dofs]
-        used = np.flatnonzero(np.diff(block.tocsr().indptr))
-        a = block[used].toarray()
-        _, s, vt = la.svd(a, full_matrices=True)
-        rank = int(np.sum(s > 1e-10 * max(s.max(initial=0.0), 1.0)))
-        basis = vt[rank:].T  # (len(dofs), len(dofs) - rank)
-        basis[np.abs(basis) < 1e-14] = 0.0
-        rr, cc = np.meshgrid(dofs, np.arange(col, col + basis.shape[1]), indexing="ij")
-        t_rows.append(rr.ravel()), t_cols.append(cc.ravel()), t_vals.append(basis.ravel())
-        col += basis.shape[1]
-    t = sp.coo_matrix((np.concatenate(t_vals), (np.concatenate(t_rows), np.concatenate(t_cols))),
-                      shape=(n, col)).tocsr()
-    return t.toarray() if dense else t
+    for c, kt in zip(conns, tangents):
+        n = c.dofs.size
+        if n:
+            rows.append(np.repeat(c.dofs, n)), cols.append(np.tile(c.dofs, n))
+            vals.append((c.B.T @ kt @ c.B).ravel())
+    if not rows:
+        empty = np.zeros(0, dtype=int)
+        return empty, empty, np.zeros(0)
+    return np.concatenate(rows), np.concatenate(cols), np.concatenate(vals)
+
+
+def add_triplets(base, rows, cols, vals):
+    """``base`` plus the triplets (a new matrix, dense or CSR like ``base``)."""
+    if not len(vals):
+        return base.copy()
+    n = base.shape[0]
+    extra = to_matrix(rows, cols, vals, n, not sp.issparse(base))
+    return base + extra if not sp.issparse(base) else (base + extra).tocsr()
 
 
 def add_joints(k_base, conns, tangents):
     """``k_base`` plus ``B' K_t B`` of every connection (a new matrix; dense or CSR)."""
-    if not sp.issparse(k_base):
-        k = k_base.copy()
-        for c, kt in zip(conns, tangents):
-            if c.dofs.size:
-                k[np.ix_(c.dofs, c.dofs)] += c.B.T @ kt @ c.B
-        return k
-    rows, cols, vals = [], [], []
-    for c, kt in zip(conns, tangents):
-        if c.dofs.size:
-            rr, cc = np.meshgrid(c.dofs, c.dofs, indexing="ij")
-            rows.append(rr.ravel()), cols.append(cc.ravel())
-            vals.append((c.B.T @ kt @ c.B).ravel())
-    if not rows:
-        return k_base.tocsr()
-    n = k_base.shape[0]
-    extra = sp.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                          shape=(n, n))
-    return (k_base + extra).tocsr()
+    return add_triplets(k_base, *joint_triplets(conns, tangents))
+
+
+# ---------------------------------------------------------------- rigid joints
+@dataclass(frozen=True)
+class Elimination:
+    """One cluster of rigid-joint rows: ``q[slaves] = X @ q[masters]``."""
+
+    names: frozenset
+    slaves: np.ndarray
+    masters: np.ndarray
+    X: np.ndarray
+
+
+def _preference(cons: list[Constraint], structure: Structure) -> list[int]:
+    """Slave preference: each joint's second body's DOF, then its first body's; nodes before
+    bubbles (a bubble vanishes on a node, so it is a poor slave)."""
+    bubbles = set(structure.bubble_dofs.tolist())
+    order: list[int] = []
+    seen: set[int] = set()
+    for c in cons:
+        for side in (c.side_b, c.side_a):
+            for d in sorted(side.tolist(), key=lambda d: (d in bubbles, d)):
+                if d not in seen:
+                    seen.add(d)
+                    order.append(d)
+    return order
+
+
+def eliminate(cons: list[Constraint], structure: Structure) -> Elimination:
+    """Master–slave elimination of one cluster of rigid-joint rows."""
+    dofs = np.unique(np.concatenate([c.dofs for c in cons]))
+    where = {d: i for i, d in enumerate(dofs)}
+    rows = []
+    for c in cons:
+        r = np.zeros((c.C.shape[0], dofs.size))
+        r[:, [where[d] for d in c.dofs]] = c.C
+        rows.append(r)
+    cmat = np.vstack(rows)
+    norms = np.linalg.norm(cmat, axis=0)
+    scaled = cmat / np.where(norms > 0, norms, 1.0)
+    sv = la.svdvals(scaled)
+    rank = int(np.sum(sv > RANK_TOLERANCE * sv[0])) if sv.size and sv[0] > 0 else 0
+    chosen: list[int] = []
+    basis = np.zeros((cmat.shape[0], 0))
+    for d in _preference(cons, structure):
+        if len(chosen) == rank:
+            break
+        col = scaled[:, where[d]]
+        res = col - basis @ (basis.T @ col)
+        nr = np.linalg.norm(res)
+        if nr > RANK_TOLERANCE ** 0.5:
+            chosen.append(where[d])
+            basis = np.hstack([basis, (res / nr)[:, None]])
+    if len(chosen) < rank:  # pragma: no cover - the preference lists every DOF
+        raise MachdynError("rigid joints " + ", ".join(sorted(c.name for c in cons))
+                           + ": cannot choose DOF to eliminate")
+    slave = np.array(chosen, dtype=int)
+    master = np.setdiff1d(np.arange(dofs.size), slave)
+    x = -np.linalg.lstsq(cmat[:, slave], cmat[:, master], rcond=None)[0]
+    x[np.abs(x) < 1e-14 * max(np.abs(x).max(initial=0.0), 1.0)] = 0.0
+    return Elimination(frozenset(c.name for c in cons), dofs[slave], dofs[master], x)
+
+
+def clusters(cons: list[Constraint], n: int) -> list[list[Constraint]]:
+    """Rigid joints grouped so that no two groups share a DOF."""
+    if not cons:
+        return []
+    rows, cols = [], []
+    for i, c in enumerate(cons):
+        rows.append(np.full(c.dofs.size, i)), cols.append(c.dofs)
+    inc = sp.coo_matrix((np.ones(sum(len(r) for r in rows)),
+                         (np.concatenate(rows), np.concatenate(cols))),
+                        shape=(len(cons), n)).tocsr()
+    link = (inc @ inc.T) != 0
+    n_comp, label = connected_components(link, directed=False)
+    return [[cons[i] for i in np.flatnonzero(label == k)] for k in range(n_comp)]
+
+
+def constraint_map(structure: Structure, placement: Placement):
+    """``(T, kept)``: ``T`` (n, n_r) whose columns span the motions allowed by the rigid
+    joints and the kept DOF (``q_r = q[kept]``), or ``(None, None)`` without rigid joints.
+
+    Clusters made only of joints that no axis moves come from the structure (eliminated
+    once); the others are eliminated at this pose with the same slave choice rule.
+    """
+    n = structure.n_dof
+    cons = list(structure.static_constraints) + list(placement.constraints)
+    if not cons:
+        return None, None
+    elims = []
+    for group in clusters(cons, n):
+        key = frozenset(c.name for c in group)
+        hit = structure.eliminations.get(key)
+        elims.append(hit if hit is not None else eliminate(group, structure))
+    slaves = np.concatenate([e.slaves for e in elims])
+    keep = np.setdiff1d(np.arange(n), slaves)
+    col = np.full(n, -1)
+    col[keep] = np.arange(keep.size)
+    rows, cols, vals = [keep], [np.arange(keep.size)], [np.ones(keep.size)]
+    for e in elims:
+        rr, cc = np.meshgrid(e.slaves, col[e.masters], indexing="ij")
+        rows.append(rr.ravel()), cols.append(cc.ravel()), vals.append(e.X.ravel())
+    t = sp.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                      shape=(n, keep.size)).tocsr()
+    t.eliminate_zeros()
+    return (t.toarray() if structure.dense else t), keep
 
 
 def assemble(structure: Structure, placement: Placement,
-             tangents: tuple[np.ndarray, ...] | None = None,
-             T=None) -> System:
-    """Add the joints of ``placement`` to the bodies' matrices.
+             tangents: tuple[np.ndarray, ...] | None = None, T=None) -> System:
+    """The bodies' matrices plus the bubbles at this pose plus the joints of ``placement``.
 
     ``tangents`` gives each connection's 6x6 joint-frame stiffness (e.g. from the operating
     point); by default each law's stiffness at zero relative motion. ``T``, the constraint
-    map of this placement, may be passed when already known.
+    map of this placement as ``(T, kept)`` (see :func:`constraint_map`), may be passed when
+    already known.
     """
     conns = placement.connections
     if tangents is None:
         tangents = tuple(connection_tangent(c) for c in conns)
-    k = add_joints(structure.K, conns, tangents)
+    ir, ic, ik, im = placement.interior
+    jr, jc, jv = joint_triplets(conns, tangents)
+    k = add_triplets(structure.K, np.concatenate([ir, jr]), np.concatenate([ic, jc]),
+                     np.concatenate([ik, jv]))
+    m = add_triplets(structure.M, ir, ic, im)
     if T is None:
         T = constraint_map(structure, placement)
-    return System(structure, placement, structure.M, k, T, tuple(tangents))
+    return System(structure, placement, m, k, T[0], tuple(tangents), T[1])
+
+
+def base_system(structure: Structure, placement: Placement) -> System:
+    """Bodies and bubbles at this pose, no joints: the start of the operating point."""
+    return assemble(structure, placement, tangents=tuple(np.zeros((6, 6)) for _ in
+                                                         placement.connections))

@@ -1,4 +1,14 @@
-"""Undamped modal analysis at one pose."""
+"""Undamped modal analysis at one pose.
+
+The eigenproblem is solved in its inverse ("compliance") form, ``M x = mu (K + s M) x``
+with ``mu = 1 / (lambda + s)``: the lowest modes are the largest ``mu``, whose accuracy is
+set by the compliance of the structure, not by its stiffest part. A stiff spring (a
+"weld" of 1e15 N/m, a short sub-element near a node) then has a tiny ``mu`` and leaves the
+low modes alone, where the usual form ``K x = lambda M x`` loses them to round-off of the
+largest eigenvalue. Rigid-body modes and mechanisms are found from the structure
+(:mod:`machdyn.mechanism`) and deflated exactly: the solver never has to decide whether a
+small eigenvalue is zero.
+"""
 
 from __future__ import annotations
 
@@ -10,12 +20,13 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from ..errors import MachdynError
-from ..labels import describe_free_motions, label_mode
+from ..labels import label_mode
+from ..mechanism import FreeMotions, free_motions
 from ..system import System
 
-#: An eigenvalue below this fraction of the largest diagonal K/M ratio is a rigid-body mode.
-#: Round-off puts true zero eigenvalues near 1e-16 of that ratio (measured, dense and sparse).
-RIGID_TOLERANCE = 1e-12
+#: Joint stiffness this many times that of what it joins: the lowest modes lose accuracy
+#: (about 1e-16 times the ratio) to round-off in the assembled stiffness.
+STIFF_RATIO = 1e10
 
 
 @dataclass(frozen=True)
@@ -24,7 +35,8 @@ class ModalResult:
 
     ``frequency_hz`` (n,), ascending; ``shapes`` (n_dof, n) over the full DOF space with
     ``shapes.T @ M @ shapes = I``; ``labels`` one per mode; ``rigid`` marks rigid-body or
-    mechanism modes (frequency ~ 0) and ``mechanisms`` says in words what is free.
+    mechanism modes (frequency 0) and ``mechanisms`` says in words what is free;
+    ``warnings`` notes where conditioning limits the accuracy.
     """
 
     pose: dict[str, float]
@@ -35,62 +47,127 @@ class ModalResult:
     mechanisms: tuple[str, ...]
     n_dof: int
     solver: str
+    warnings: tuple[str, ...] = ()
 
     @property
     def omega(self) -> np.ndarray:
         return 2 * np.pi * self.frequency_hz
 
 
-def _scale(kr, mr) -> float:
+def _shift(kr, mr) -> float:
+    """A positive shift below the lowest elastic eigenvalue's order: a hundredth of the
+    smallest diagonal ratio K_ii / M_ii (a Rayleigh bound on the lowest eigenvalue)."""
     kd = np.asarray(kr.diagonal()).ravel()
     md = np.asarray(mr.diagonal()).ravel()
-    ok = md > 0
-    scale = float(np.max(np.abs(kd[ok]) / md[ok])) if ok.any() else 1.0
-    return max(scale, np.finfo(float).tiny)
+    ok = (md > 0) & (kd > 0)
+    if not ok.any():
+        return 1.0
+    return 1e-2 * float(np.min(kd[ok] / md[ok]))
 
 
-def eigensolve(kr, mr, n: int) -> tuple[np.ndarray, np.ndarray, str]:
-    """Lowest ``n`` eigenpairs of ``kr x = lam mr x``: dense LAPACK or sparse shift-invert."""
+def _hold(kr, massless_r):
+    """Hold the free motions that carry no inertia (unit stiffness on those directions):
+    nothing else acts on them, so the other modes are unchanged."""
+    if massless_r.shape[1] == 0:
+        return kr
+    add = massless_r @ massless_r.T
+    return kr + (sp.csr_matrix(add) if sp.issparse(kr) else add)
+
+
+def eigensolve(kr, mr, n: int, rigid_r: np.ndarray) -> tuple[np.ndarray, np.ndarray, str]:
+    """Lowest ``n`` elastic eigenpairs of ``kr x = lam mr x``, the M-orthonormal free
+    motions ``rigid_r`` (reduced space) deflated. Dense: LAPACK on the inverse form;
+    sparse: ARPACK shift-invert."""
     size = kr.shape[0]
-    n = min(n, size)
-    if not sp.issparse(kr):
-        lam, vec = la.eigh(kr, mr, subset_by_index=[0, n - 1], check_finite=False)
-        return lam, vec, "dense (LAPACK eigh)"
-    if n >= size - 1:
-        lam, vec = la.eigh(kr.toarray(), mr.toarray(), subset_by_index=[0, n - 1])
-        return lam, vec, "dense (LAPACK eigh)"
-    sigma = -1e-6 * _scale(kr, mr)
-    lam, vec = spla.eigsh(kr.tocsc(), k=n, M=mr.tocsc(), sigma=sigma, which="LM")
-    order = np.argsort(lam)
-    lam, vec = lam[order], vec[:, order]
-    # normalise to the mass (eigsh returns M-orthonormal vectors; make it exact)
-    vec = vec / np.sqrt(np.einsum("ij,ij->j", vec, mr @ vec))
-    return lam, vec, "sparse (ARPACK shift-invert)"
+    r = rigid_r.shape[1]
+    n = min(n, size - r)
+    if n <= 0:
+        return np.zeros(0), np.zeros((size, 0)), "none"
+    s = 0.0 if r == 0 else _shift(kr, mr)
+    if sp.issparse(kr) and n + r < size - 1:
+        sigma = -(s if s > 0 else _shift(kr, mr))
+        lam, vec = spla.eigsh(kr.tocsc(), k=n + r, M=mr.tocsc(), sigma=sigma, which="LM")
+        if r:  # drop the r vectors in the span of the known free motions
+            overlap = np.linalg.norm(rigid_r.T @ (mr @ vec), axis=0)
+            keep = np.sort(np.argsort(overlap)[: n])
+            lam, vec = lam[keep], vec[:, keep]
+        order = np.argsort(lam)
+        lam, vec = lam[order], vec[:, order]
+        vec = vec / np.sqrt(np.einsum("ij,ij->j", vec, mr @ vec))
+        return lam, vec, "sparse (ARPACK shift-invert)"
+    k = kr.toarray() if sp.issparse(kr) else kr
+    m = mr.toarray() if sp.issparse(mr) else mr
+    a = m
+    if r:
+        mn = m @ rigid_r
+        a = m - mn @ mn.T
+    b = k + s * m if s else k
+    try:
+        mu, vec = la.eigh(a, b, subset_by_index=[size - n, size - 1], check_finite=False)
+    except la.LinAlgError:
+        if s:
+            raise
+        s = _shift(k, m)  # K is not numerically positive definite: shift
+        mu, vec = la.eigh(a, k + s * m, subset_by_index=[size - n, size - 1],
+                          check_finite=False)
+    mu, vec = mu[::-1], vec[:, ::-1]
+    lam = 1.0 / mu - s
+    vec = vec / np.sqrt(np.einsum("ij,ij->j", vec, m @ vec))
+    return lam, vec, "dense (LAPACK, inverse form)"
 
 
-def modal(system: System, n: int = 10, label: bool = True) -> ModalResult:
-    """The first ``n`` undamped modes of ``system``.
+def conditioning_warnings(system: System) -> tuple[str, ...]:
+    """Joints so much stiffer than the bodies they join that round-off in the assembled
+    stiffness limits the accuracy of the lowest modes (about 1e-16 times the ratio)."""
+    k = system.K
+    kd = np.asarray(k.diagonal()).ravel()
+    out = []
+    for c, kt in zip(system.placement.connections, system.tangents):
+        if not c.dofs.size:
+            continue
+        own = np.einsum("ik,ij,jk->k", c.B, kt, c.B)  # diagonal of B' K B
+        rest = kd[c.dofs] - own
+        ok = rest > 0
+        if not ok.any():
+            continue
+        ratio = float(np.max(own[ok] / rest[ok]))
+        if ratio > STIFF_RATIO:
+            out.append(f"joint {c.name!r} is {ratio:.1e} times stiffer than what it joins; "
+                       f"the lowest modes are accurate to about {1e-16 * ratio:.0e} only. "
+                       "For a rigid connection use a fixed joint (type: fixed), with "
+                       "'release' for hinges")
+    return tuple(out)
 
-    Rigid-body and mechanism modes are kept (frequency 0 Hz) and described by body and
-    direction in ``mechanisms``; they are not an error here (a free–free structure is valid).
-    ``label=False`` leaves ``labels`` empty (sweeps label only the modes they report).
+
+def modal(system: System, n: int = 10, label: bool = True,
+          free: FreeMotions | None = None) -> ModalResult:
+    """The first ``n`` undamped modes of ``system``: its free motions (rigid-body modes or
+    mechanisms, frequency 0, described by body and direction in ``mechanisms``) and then
+    the lowest elastic modes.
+
+    Free motions are not an error here (a free–free structure is valid). ``label=False``
+    leaves ``labels`` empty (sweeps label only the modes they report). ``free`` may pass
+    the free motions when already known.
     """
     if n < 1:
         raise MachdynError(f"the number of modes must be >= 1, got {n}")
     mr, kr = system.reduced()
     if kr.shape[0] == 0:
         raise MachdynError("the model has no degrees of freedom (only ground?)")
+    free = free_motions(system) if free is None else free
+    rigid_r = system.coordinates(free.basis)
+    kr = _hold(kr, system.coordinates(free.massless))
+    n_rigid = min(free.count, n)
     try:
-        lam, vec, solver = eigensolve(kr, mr, n)
-    except (la.LinAlgError, RuntimeError) as exc:  # M not positive definite etc.
+        lam, vec, solver = eigensolve(kr, mr, n - n_rigid, rigid_r)
+    except (la.LinAlgError, RuntimeError, ValueError) as exc:
         raise MachdynError(f"eigenvalue solution failed: {exc}") from exc
-    rigid = lam <= RIGID_TOLERANCE * _scale(kr, mr)
-    shapes = system.T @ vec
+    shapes = np.hstack([free.basis[:, :n_rigid], np.asarray(system.expand(vec))])
+    lam = np.concatenate([np.zeros(n_rigid), lam])
+    rigid = np.arange(lam.size) < n_rigid
     st = system.structure
-    mechanisms = tuple(describe_free_motions(st, shapes[:, rigid])) if rigid.any() else ()
     labels = tuple("rigid-body motion" if r else label_mode(st, shapes[:, i], lam[i])
                    for i, r in enumerate(rigid)) if label else ()
     freq = np.sqrt(np.clip(lam, 0.0, None)) / (2 * np.pi)
-    freq[rigid] = 0.0
-    return ModalResult(system.placement.pose, freq, shapes, labels, rigid, mechanisms,
-                       system.n_dof, solver)
+    return ModalResult(system.placement.pose, freq, shapes, labels, rigid, free.sentences,
+                       system.n_dof, solver, conditioning_warnings(system))

@@ -13,10 +13,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import ConvergenceError
-from ..placement import Connection, Placement
+from ..placement import Connection, ConnectionKind, Placement
 from ..structure import Structure
 from ..system import System, add_joints, assemble, connection_tangent
-from .static import Factorised, gravity_load, point_load
+from .static import Factorised, gravity_load, point_load, raise_if_mechanism
 
 
 class Stiffness(enum.Enum):
@@ -38,7 +38,7 @@ class JointState:
 
     name: str
     joint: str
-    kind: str
+    kind: ConnectionKind
     delta: np.ndarray
     force: np.ndarray
     stiffness: np.ndarray
@@ -48,18 +48,18 @@ class JointState:
     def load_N(self) -> float:
         """Carriage: compressive normal load (N). Screw: axial force, tension positive (N).
         Spring: magnitude of the force (N)."""
-        if self.kind == "carriage":
+        if self.kind is ConnectionKind.CARRIAGE:
             return float(-self.force[2])
-        if self.kind == "screw":
+        if self.kind is ConnectionKind.SCREW:
             return float(self.sense * self.force[0])
         return float(np.linalg.norm(self.force[:3]))
 
     @property
     def stiffness_N_per_m(self) -> float:
         """Carriage: normal stiffness; screw: axial; spring: largest translational (N/m)."""
-        if self.kind == "carriage":
+        if self.kind is ConnectionKind.CARRIAGE:
             return float(self.stiffness[2, 2])
-        if self.kind == "screw":
+        if self.kind is ConnectionKind.SCREW:
             return float(self.stiffness[0, 0])
         return float(np.max(np.diag(self.stiffness)[:3]))
 
@@ -79,10 +79,11 @@ class OperatingPoint:
     joints: tuple[JointState, ...]
     iterations: int
     residual: float
-    #: kept so that linearising reuses them: the constraint map (q = T q_r), the stiffness
-    #: with every load-independent joint added, and the indices of the load-dependent ones
-    T: object = field(default=None, repr=False, compare=False)
-    K_linear: object = field(default=None, repr=False, compare=False)
+    #: loads beyond what a joint is rated for, and the like
+    warnings: tuple[str, ...] = ()
+    #: kept so that linearising reuses it: the system with every load-independent joint
+    #: (bodies, bubbles, constraint map), and the indices of the load-dependent joints
+    base: object = field(default=None, repr=False, compare=False)
     nonlinear: tuple[int, ...] = field(default=(), repr=False, compare=False)
 
     @property
@@ -104,13 +105,35 @@ def _evaluate(c: Connection, q: np.ndarray):
 
 
 def external_load(structure: Structure, placement: Placement, gravity=None,
-                  loads: dict[str, np.ndarray] | None = None) -> np.ndarray:
-    """Nodal load vector of gravity (model's by default) and point loads {point: force}."""
+                  loads: dict[str, np.ndarray] | None = None, mass=None) -> np.ndarray:
+    """Nodal load vector of gravity (model's by default) and point loads {point: force};
+    ``mass`` is the mass matrix at the pose (see :func:`gravity_load`)."""
     g = structure.model.gravity if gravity is None else gravity
-    f = gravity_load(structure, g)
+    g = np.asarray(g, dtype=float)
+    if g.shape != (3,) or not np.all(np.isfinite(g)):
+        from ..errors import MachdynError
+
+        raise MachdynError(f"gravity must be three finite numbers (m/s^2), got {gravity!r}")
+    f = gravity_load(structure, g, mass)
     for name, force in (loads or {}).items():
-        f = f + point_load(structure, placement, name, force)
+        fv = np.asarray(force, dtype=float)
+        if not np.all(np.isfinite(fv)):
+            from ..errors import MachdynError
+
+            raise MachdynError(f"the load at point {name!r} must be finite numbers, "
+                               f"got {force!r}")
+        f = f + point_load(structure, placement, name, fv)
     return f
+
+
+#: Where a load-dependent joint's tangent is below this fraction of its reference stiffness
+#: (an unloaded carriage without preload), Newton's method starts from the reference.
+START_FRACTION = 1e-2
+
+
+def _newton_tangent(c: Connection, k: np.ndarray) -> np.ndarray:
+    ref = c.law.reference_stiffness()
+    return ref if np.linalg.norm(k) < START_FRACTION * np.linalg.norm(ref) else k
 
 
 def operating_point(structure: Structure, placement: Placement, gravity=None,
@@ -123,21 +146,26 @@ def operating_point(structure: Structure, placement: Placement, gravity=None,
     when the reduced residual is below ``tol`` times the reduced load (at least 1 N), or when
     the residual has reached round-off (it stops falling while the Newton step is below 1e-10
     of the displacement; very stiff parts set that floor). Linear joints converge in one step.
-    Raises :class:`ConvergenceError` naming the joint that kept changing, and
-    :class:`MechanismError` if the machine cannot carry the load. With
+    A joint whose tangent vanishes (an unloaded carriage without preload) enters Newton's
+    matrix with its reference stiffness until it carries load. Raises
+    :class:`ConvergenceError` naming the joint that kept changing, and
+    :class:`MechanismError` if the machine cannot carry the load (checked from the
+    structure, with every joint holding the motions it can hold). With
     ``Stiffness.IDEAL`` every joint is linear with its zero-load stiffness.
     """
     conns = placement.connections
     ideal = stiffness is Stiffness.IDEAL
     tangent0 = [connection_tangent(c) for c in conns]
-    linear = [ideal or _is_linear(c) for c in conns]
+    linear = [ideal or c.law.linear for c in conns]
     nl = [i for i, lin in enumerate(linear) if not lin]
-    f = external_load(structure, placement, gravity, loads)
     # the linear joints once; per Newton step only the load-dependent ones
-    lin_system = assemble(structure, placement, tuple(
+    base = assemble(structure, placement, tuple(
         k if lin else np.zeros((6, 6)) for k, lin in zip(tangent0, linear)))
-    t, k_lin = lin_system.T, lin_system.K
-    fr = t.T @ f
+    raise_if_mechanism(base, [k if lin else c.law.reference_stiffness()
+                              for c, k, lin in zip(conns, tangent0, linear)])
+    f = external_load(structure, placement, gravity, loads, base.M)
+    k_lin = base.K
+    fr = base.restrict(f)
     # relative to the load, but never below 1 N: without load the laws' own round-off
     # (preload balanced to ~1e-13 N) must not count as a residual
     scale = max(float(np.linalg.norm(fr)), 1.0)
@@ -150,7 +178,7 @@ def operating_point(structure: Structure, placement: Placement, gravity=None,
             c = conns[i]
             if c.dofs.size:
                 np.add.at(fint, c.dofs, c.B.T @ fj)
-        return ev, t.T @ (f - fint)
+        return ev, base.restrict(f - fint)
 
     ev, r = state(u)
     prev = ev
@@ -162,9 +190,10 @@ def operating_point(structure: Structure, placement: Placement, gravity=None,
         if it >= max_iter:
             raise _not_converged(nl_conns, ev, prev, norm / scale, it)
         it += 1
-        k_t = add_joints(k_lin, nl_conns, [e[2] for e in ev])
-        sys_t = System(structure, placement, structure.M, k_t, t, ())
-        du = t @ Factorised(sys_t).solve(r)
+        k_t = add_joints(k_lin, nl_conns, [_newton_tangent(c, e[2])
+                                           for c, e in zip(nl_conns, ev)])
+        sys_t = System(structure, placement, base.M, k_t, base.T, (), base.kept)
+        du = base.expand(Factorised(sys_t).solve(r))
         step = 1.0
         while True:
             ev_new, r_new = state(u + step * du)
@@ -187,16 +216,19 @@ def operating_point(structure: Structure, placement: Placement, gravity=None,
             kj = tangent0[i]
             fj = kj @ d
         joints.append(JointState(c.name, c.joint, c.kind, d, fj, kj, c.sense))
-    return OperatingPoint(placement.pose, u, f, tuple(joints), it, norm / scale, t, k_lin,
-                          tuple(nl))
+    return OperatingPoint(placement.pose, u, f, tuple(joints), it, norm / scale,
+                          _rating_warnings(conns, joints), base, tuple(nl))
 
 
-def _is_linear(c: Connection) -> bool:
-    """Joints whose stiffness does not depend on their load (screws depend on the pose)."""
-    from ..joints.carriage import ConstantCarriage
-    from ..joints.linear import LinearLaw
-
-    return c.kind == "screw" or isinstance(c.law, (LinearLaw, ConstantCarriage))
+def _rating_warnings(conns, joints) -> tuple[str, ...]:
+    """Carriages loaded beyond their dynamic load rating C (where the law knows it)."""
+    out = []
+    for c, j in zip(conns, joints):
+        rating = getattr(c.law, "dynamic_load_rating", None)
+        if c.kind is ConnectionKind.CARRIAGE and rating and abs(j.load_N) > rating:
+            out.append(f"carriage {j.name!r} of {j.joint!r} carries {j.load_N:.0f} N, beyond "
+                       f"its dynamic load rating C = {rating:.0f} N")
+    return tuple(out)
 
 
 def _not_converged(conns, last, prev, residual, it) -> ConvergenceError:
@@ -221,9 +253,10 @@ def linearised(structure: Structure, placement: Placement,
     """
     op = operating_point(structure, placement, gravity, loads, stiffness=stiffness)
     conns = placement.connections
-    k = add_joints(op.K_linear, [conns[i] for i in op.nonlinear],
+    base = op.base
+    k = add_joints(base.K, [conns[i] for i in op.nonlinear],
                    [op.joints[i].stiffness for i in op.nonlinear])
-    return System(structure, placement, structure.M, k, op.T, op.tangents), op
+    return System(structure, placement, base.M, k, base.T, op.tangents, base.kept), op
 
 
 def system_at(structure: Structure, placement: Placement,
@@ -235,6 +268,6 @@ def system_at(structure: Structure, placement: Placement,
     operating point; otherwise (all joints linear, or ``IDEAL``) their zero-load stiffness,
     without a static solution, so that free–free structures and mechanisms still get modes.
     """
-    if stiffness is Stiffness.LOAD and not all(_is_linear(c) for c in placement.connections):
+    if stiffness is Stiffness.LOAD and not all(c.law.linear for c in placement.connections):
         return linearised(structure, placement, stiffness, gravity, loads)[0]
     return assemble(structure, placement)

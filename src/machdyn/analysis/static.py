@@ -15,10 +15,15 @@ from ..structure import Structure
 from ..system import System
 
 
-def gravity_load(structure: Structure, gravity) -> np.ndarray:
-    """Consistent nodal loads (N, N m) of the acceleration field ``gravity`` (m/s^2)."""
+def gravity_load(structure: Structure, gravity, mass=None) -> np.ndarray:
+    """Consistent nodal loads (N, N m) of the acceleration field ``gravity`` (m/s^2).
+
+    ``mass`` is the mass matrix at the pose (with the bubbles of interior attachments);
+    by default the bodies' own.
+    """
     u = structure.translation_field(np.asarray(gravity, dtype=float))
-    return np.asarray(structure.M @ u).ravel()
+    m = structure.M if mass is None else mass
+    return np.asarray(m @ u).ravel()
 
 
 def point_load(structure: Structure, placement: Placement, point: str, force) -> np.ndarray:
@@ -39,42 +44,36 @@ def point_load(structure: Structure, placement: Placement, point: str, force) ->
 
 
 class Factorised:
-    """The factorised reduced stiffness ``K_r`` of a system, checked for mechanisms.
+    """The factorised reduced stiffness ``K_r`` of a system.
 
-    Dense: Cholesky; a pivot below ``1e-7`` of the largest (a condition number near 1e14)
-    triggers a modal check, which raises :class:`MechanismError` naming the free bodies and
-    directions if there are rigid-body modes. Sparse: SuperLU with the same check.
+    Dense: Cholesky; sparse: SuperLU. If the factorisation fails, the structure is checked
+    for free motions (:mod:`machdyn.mechanism`) and :class:`MechanismError` names the free
+    bodies and directions; ``check=True`` runs that check first (use it once per model
+    state, not at every Newton step).
     """
 
-    PIVOT_RATIO = 1e-7
-
-    def __init__(self, system: System, kr=None):
+    def __init__(self, system: System, kr=None, check: bool = False):
+        if check:
+            raise_if_mechanism(system)
         if kr is None:
             kr = system.reduced()[1]
         self.dense = not sp.issparse(kr)
-        if self.dense:
-            try:
+        self._cho = self._lu_dense = self._lu = None
+        try:
+            if self.dense:
                 self._cho = la.cho_factor(kr, check_finite=False)
-                piv = np.abs(np.diag(self._cho[0]))
-                suspicious = piv.min() < self.PIVOT_RATIO * piv.max()
-            except la.LinAlgError:
-                suspicious = True
-            if suspicious:
-                _raise_if_mechanism(system)
-                self._cho = None
-                self._lu_dense = la.lu_factor(kr, check_finite=False)
-        else:
-            try:
+            else:
                 self._lu = spla.splu(kr.tocsc())
-                d = np.abs(self._lu.U.diagonal())
-                suspicious = d.min() < self.PIVOT_RATIO**2 * d.max()
-            except RuntimeError:
-                suspicious = True
-            if suspicious:
-                _raise_if_mechanism(system)
+        except (la.LinAlgError, RuntimeError):
+            raise_if_mechanism(system)
+            if not self.dense:
+                raise MechanismError(["the stiffness matrix is singular although no body "
+                                      "has a free rigid-body motion; check for joints of "
+                                      "zero stiffness"], "static solution") from None
+            self._lu_dense = la.lu_factor(kr, check_finite=False)
 
     def solve(self, b: np.ndarray) -> np.ndarray:
-        if not self.dense:
+        if self._lu is not None:
             x = self._lu.solve(b)
         elif self._cho is not None:
             x = la.cho_solve(self._cho, b, check_finite=False)
@@ -87,12 +86,13 @@ class Factorised:
         return x
 
 
-def _raise_if_mechanism(system: System) -> None:
-    from .modal import modal
+def raise_if_mechanism(system: System, tangents=None) -> None:
+    """MechanismError naming every free motion with mass, if there is one."""
+    from ..mechanism import free_motions
 
-    res = modal(system, n=min(12, system.n_free))
-    if res.rigid.any():
-        raise MechanismError(list(res.mechanisms), "static solution")
+    fm = free_motions(system, tangents)
+    if fm.count:
+        raise MechanismError(list(fm.sentences), "static solution")
 
 
 @dataclass(frozen=True)
@@ -110,19 +110,18 @@ class StaticResult:
 
 def static(system: System, f: np.ndarray) -> StaticResult:
     """Solve ``K u = f`` on the constrained system; a mechanism raises MechanismError."""
-    fr = system.T.T @ f
-    ur = Factorised(system).solve(fr)
-    return StaticResult(np.asarray(system.T @ ur).ravel(), f)
+    ur = Factorised(system, check=True).solve(system.restrict(f))
+    return StaticResult(np.asarray(system.expand(ur)).ravel(), f)
 
 
 def compliance(system: System, point: str) -> np.ndarray:
     """3x3 translational compliance (m/N) at a named point: column j is the displacement
     under a unit force along global axis j."""
-    fac = Factorised(system)
+    fac = Factorised(system, check=True)
     a = system.placement.points[point]
     out = np.zeros((3, 3))
     for j in range(3):
         f = point_load(system.structure, system.placement, point, np.eye(3)[j])
-        u = np.asarray(system.T @ fac.solve(system.T.T @ f)).ravel()
+        u = np.asarray(system.expand(fac.solve(system.restrict(f)))).ravel()
         out[:, j] = (a.G @ u[a.dofs])[:3]
     return out

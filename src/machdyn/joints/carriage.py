@@ -125,9 +125,15 @@ class ConstantCarriage:
         K.setflags(write=False)
         object.__setattr__(self, "_K", K)
 
+    linear = True
+
     @property
     def stiffness(self) -> np.ndarray:
         """The constant 6x6 stiffness (read-only)."""
+        return self._K
+
+    def reference_stiffness(self) -> np.ndarray:
+        """The stiffness that shows which motions the law holds (the constant one)."""
         return self._K
 
     def evaluate(self, delta) -> tuple[np.ndarray, np.ndarray]:
@@ -307,6 +313,7 @@ class HertzCarriage:
     _row: np.ndarray = field(init=False, repr=False, compare=False)
     _a0: float = field(init=False, repr=False, compare=False)
     _c: float = field(init=False, repr=False, compare=False)
+    _ref: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         if not (isinstance(self.kh, (int, float)) and math.isfinite(self.kh) and self.kh > 0):
@@ -336,6 +343,10 @@ class HertzCarriage:
         q0 = self.ball_preload
         object.__setattr__(self, "_a0", self.kh * q0 ** (2.0 / 3.0))
         object.__setattr__(self, "_c", self.kh ** -1.5)
+        a_ref = self._a0 if self._a0 > 0 else self.kh
+        ref = (self._G.T * ((1.5 * self._c) * math.sqrt(a_ref))) @ self._G
+        ref.setflags(write=False)
+        object.__setattr__(self, "_ref", ref)
 
     # ------------------------------------------------------------------ constructors
     @classmethod
@@ -461,6 +472,16 @@ class HertzCarriage:
         return self._row
 
     # ------------------------------------------------------------------ the law
+    #: the force depends nonlinearly on ``delta``: the operating point iterates it
+    linear = False
+
+    def reference_stiffness(self) -> np.ndarray:
+        """A tangent that shows which motions the carriage holds (all but the axial one):
+        at zero motion with preload; without preload, with every ball at an approach that
+        carries 1 N (the tangent at zero motion is then zero, though a load makes it stiff).
+        """
+        return self._ref
+
     def approaches(self, delta) -> np.ndarray:
         """Approach of each ball along its contact line (N,) (m); negative means a gap."""
         return self._G @ _as_delta(delta) + self._a0

@@ -1,0 +1,265 @@
+"""Body kinds: one interface for every kind of body that carries degrees of freedom.
+
+A *part* is the pose-independent, numbered form of one model body. Every kind answers the
+same few questions, so the rest of machdyn never asks what kind a body is:
+
+* ``own_matrices()`` — its own stiffness and mass as ``(rows, cols, k, m)`` triplets in
+  global DOF numbers (pose-independent);
+* ``rigid_basis()`` — the ``(n_dof, 6)`` map from a rigid motion about ``centre`` to its DOF
+  (the null space of its own stiffness: a body deforms only with strain energy);
+* ``attach(point, offset, interior)`` — which DOF a point of the body moves with, and how:
+  ``[u; theta] = G @ q[dofs]``;
+* ``interior_blocks(...)`` — the pose-dependent parts of its matrices (bubbles of points
+  inside beam elements; none for a rigid body).
+
+A new body kind (a reduced FE body, say) is one more class with these methods and one more
+entry in :data:`BUILDERS`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .elements.beam import beam_frame, element_transform
+from .elements.interior import NODE_TOLERANCE, InteriorBlocks, Section, interior_blocks
+from .elements.rigid import offset_transform, rigid_mass
+from .errors import ModelError
+from .model.core import BeamBody, BeamTheory, RigidBody
+
+#: A point may lie this far (m) beyond a beam's end and still attach to it.
+END_TOLERANCE = 1e-9
+
+
+def _block_triplets(idx: np.ndarray, k: np.ndarray, m: np.ndarray):
+    r, c = np.meshgrid(idx, idx, indexing="ij")
+    return r.ravel(), c.ravel(), k.ravel(), m.ravel()
+
+
+@dataclass(frozen=True, eq=False)
+class RigidPart:
+    """A rigid body: one node at its centre of mass, 6 DOF."""
+
+    name: str
+    start: int
+    centre: np.ndarray
+    mass: float
+    inertia: np.ndarray
+
+    n_dof = 6
+
+    @property
+    def nodes(self) -> np.ndarray:
+        return self.centre[None, :]
+
+    @property
+    def dofs(self) -> np.ndarray:
+        return np.arange(self.start, self.start + 6)
+
+    @property
+    def stop(self) -> int:
+        return self.start + 6
+
+    @property
+    def node_dofs(self) -> np.ndarray:
+        return self.dofs
+
+    def own_matrices(self):
+        return _block_triplets(self.dofs, np.zeros((6, 6)), rigid_mass(self.mass, self.inertia))
+
+    def rigid_basis(self) -> np.ndarray:
+        return np.eye(6)
+
+    def attach(self, point: np.ndarray, offset: np.ndarray, interior, what: str):
+        return self.dofs, offset_transform(point - (self.centre + offset))
+
+    def massless_rotation(self) -> bool:
+        """A point mass: its rotations carry no inertia."""
+        return not np.any(self.inertia)
+
+
+@dataclass(frozen=True, eq=False)
+class Slot:
+    """Six bubble DOF of a beam for the attachment points at one place along it.
+
+    ``mover`` is the body the points belong to (the beam itself for a fixed point), ``s0``
+    their position (m) along the beam's axis at the home pose; the position at a pose is
+    ``s0`` plus the mover's travel along the beam.
+    """
+
+    index: int
+    dofs: np.ndarray
+    mover: str
+    s0: float
+
+
+@dataclass(frozen=True, eq=False)
+class BeamPart:
+    """A straight beam of equal elements; nodes first, then six bubble DOF per slot."""
+
+    name: str
+    start: int
+    nodes: np.ndarray
+    centre: np.ndarray
+    mass: float
+    frame: np.ndarray
+    element_length: float
+    section: Section
+    slots: tuple[Slot, ...] = ()
+    #: bubble blocks of the elements whose slots never move, by element (computed once)
+    fixed_blocks: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def n_elements(self) -> int:
+        return len(self.nodes) - 1
+
+    @property
+    def length(self) -> float:
+        return self.element_length * self.n_elements
+
+    @property
+    def n_dof(self) -> int:
+        return 6 * (len(self.nodes) + len(self.slots))
+
+    @property
+    def stop(self) -> int:
+        return self.start + self.n_dof
+
+    @property
+    def dofs(self) -> np.ndarray:
+        return np.arange(self.start, self.stop)
+
+    @property
+    def node_dofs(self) -> np.ndarray:
+        return np.arange(self.start, self.start + 6 * len(self.nodes))
+
+    @property
+    def transform(self) -> np.ndarray:
+        """(12, 12) global-to-local transformation of every element of this beam."""
+        return self._transform
+
+    def __post_init__(self):
+        t = element_transform(self.frame)
+        t.flags.writeable = False
+        object.__setattr__(self, "_transform", t)
+
+    def element_dofs(self, e: int) -> np.ndarray:
+        return np.arange(self.start + 6 * e, self.start + 6 * e + 12)
+
+    def own_matrices(self):
+        t = self.transform
+        ke = t.T @ self.section.stiffness(self.element_length) @ t
+        me = t.T @ self.section.mass(self.element_length) @ t
+        parts = [_block_triplets(self.element_dofs(e), ke, me) for e in range(self.n_elements)]
+        for s in self.slots:  # a bubble's own stiffness is the identity (elements/interior)
+            parts.append((s.dofs, s.dofs, np.ones(6), np.zeros(6)))
+        return tuple(np.concatenate(x) for x in zip(*parts))
+
+    def rigid_basis(self) -> np.ndarray:
+        r = np.zeros((self.n_dof, 6))
+        r[: 6 * len(self.nodes)] = np.vstack([offset_transform(x - self.centre)
+                                              for x in self.nodes])
+        return r
+
+    def position(self, point: np.ndarray, offset: np.ndarray, what: str) -> float:
+        """Position (m) of ``point`` along the axis of the beam displaced by ``offset``."""
+        s = float((point - (self.nodes[0] + offset)) @ self.frame[0])
+        if s < -END_TOLERANCE or s > self.length + END_TOLERANCE:
+            raise ModelError(f"{what} at {np.round(point, 6).tolist()} m lies outside beam "
+                             f"{self.name!r} (position {s:.6g} m along an axis of length "
+                             f"{self.length:.6g} m)")
+        return min(max(s, 0.0), self.length)
+
+    def element_of(self, s: float) -> int:
+        return min(int(s / self.element_length), self.n_elements - 1)
+
+    def interior_blocks(self, positions: np.ndarray) -> dict[int, tuple]:
+        """Bubble blocks at slot ``positions`` (m along the axis, one per slot), by element:
+        ``{e: (slot indices, InteriorBlocks)}``. Elements with fixed slots only are taken
+        from the blocks computed once."""
+        by_element: dict[int, list[int]] = {}
+        for k, s in enumerate(positions):
+            by_element.setdefault(self.element_of(s), []).append(k)
+        out = {}
+        for e, ks in by_element.items():
+            ks = tuple(ks)
+            hit = self.fixed_blocks.get(e)
+            if hit is not None and hit[0] == ks:
+                out[e] = hit
+                continue
+            local = np.asarray([positions[k] for k in ks]) - e * self.element_length
+            out[e] = (ks, interior_blocks(self.section, self.element_length, local))
+        return out
+
+    def attach(self, point: np.ndarray, offset: np.ndarray, interior, what: str,
+               slot: int | None = None):
+        """``(dofs, G)`` of a point: through the bubbles of its slot's element when it has
+        a slot, else through the shape functions of the element at its position."""
+        s = self.position(point, offset, what)
+        axis_point = self.nodes[0] + offset + s * self.frame[0]
+        lam6 = np.zeros((6, 6))
+        lam6[:3, :3] = lam6[3:, 3:] = self.frame
+        rigid = offset_transform(point - axis_point) @ lam6.T
+        if slot is None:
+            e = self.element_of(s)
+            xi = s / self.element_length - e
+            n = self.section.shape(self.element_length, xi)
+            return self.element_dofs(e), rigid @ n @ self.transform
+        for e, (ks, blk) in interior.items():
+            if slot in ks:
+                row = blk.field[ks.index(slot)]
+                dofs = np.concatenate([self.element_dofs(e)]
+                                      + [self.slots[k].dofs for k in ks])
+                g = np.hstack([row[:, :12] @ self.transform, row[:, 12:]])
+                return dofs, rigid @ g
+        raise KeyError(slot)  # pragma: no cover - every slot has a position
+
+    def massless_rotation(self) -> bool:
+        return False
+
+
+Part = RigidPart | BeamPart
+
+
+def _beam_section(body: BeamBody) -> Section:
+    s, m = body.section, body.material
+    shear = body.theory is BeamTheory.TIMOSHENKO
+    return Section(E=m.E, G=m.G, rho=m.density, A=s.A, Iy=s.Iy, Iz=s.Iz, J=s.J,
+                   Asy=s.Asy if shear else None, Asz=s.Asz if shear else None,
+                   rotary=body.rotary_inertia)
+
+
+def rigid_part(body: RigidBody, start: int, slots=()) -> RigidPart:
+    com = np.asarray(body.com, dtype=float)
+    return RigidPart(body.name, start, com, float(body.mass),
+                     np.asarray(body.inertia, dtype=float))
+
+
+def beam_part(body: BeamBody, start: int, slots: list[tuple[str, float]] = ()) -> BeamPart:
+    """``slots``: ``(mover, s0)`` of each slot, in order."""
+    a, b = np.asarray(body.start, float), np.asarray(body.end, float)
+    n = body.elements
+    nodes = a + np.linspace(0.0, 1.0, n + 1)[:, None] * (b - a)
+    first = start + 6 * (n + 1)
+    sl = tuple(Slot(k, np.arange(first + 6 * k, first + 6 * k + 6), mover, s0)
+               for k, (mover, s0) in enumerate(slots))
+    part = BeamPart(body.name, start, nodes, 0.5 * (a + b), float(body.mass),
+                    beam_frame(body.start, body.end, body.orientation), body.length / n,
+                    _beam_section(body), sl)
+    fixed = [s for s in sl if s.mover == body.name]
+    if not fixed:
+        return part
+    # the elements that hold fixed slots only: their bubbles never change with the pose
+    pos = np.array([s.s0 for s in fixed])
+    blocks = {e: (tuple(fixed[k].index for k in ks), blk)
+              for e, (ks, blk) in part.interior_blocks(pos).items()}
+    return dataclasses.replace(part, fixed_blocks=blocks)
+
+
+#: How each kind of model body becomes a part (a new body kind adds one entry).
+BUILDERS = {RigidBody: rigid_part, BeamBody: beam_part}
+
+__all__ = ["BUILDERS", "BeamPart", "InteriorBlocks", "NODE_TOLERANCE", "Part", "RigidPart",
+           "Slot", "beam_part", "rigid_part"]

@@ -1,0 +1,142 @@
+"""Free rigid-body motions (mechanisms) from the structure, not from eigenvalues.
+
+A motion costs no strain energy when every body moves rigidly (a body deforms only with
+strain energy) and every joint's relative motion lies in the null space of its stiffness.
+So the free motions are the null space of a small matrix over the bodies' rigid motions
+(six per body): one row per motion each joint holds, one per rigid-joint row. Which motions
+a joint holds is read from the joint itself, relative to its own stiffness scale (a spring
+of 1e15 N/m and one of 1e3 N/m both hold their direction), so the decision does not depend
+on how stiff or how heavy one part is compared with another. Rotations enter through the
+model's size (they are scaled to metres by it), so the null space is a geometric question.
+
+Free motions without inertia (the rotations of a point mass that nothing holds) are not
+mechanisms: nothing moves that has mass. They are reported apart (``massless``) and the
+solvers hold them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as la
+
+from .bodies import RigidPart
+
+#: A joint holds a direction whose stiffness exceeds this fraction of its own largest.
+JOINT_RANK = 1e-13
+#: Singular values of the (row-normalised) constraint matrix below this are free motions.
+NULL_TOLERANCE = 1e-9
+
+
+@dataclass(frozen=True)
+class FreeMotions:
+    """``basis`` (n_dof, r): M-orthonormal free motions with mass (mechanisms or rigid-body
+    modes); ``massless`` (n_dof, k): free motions without inertia (unit vectors);
+    ``sentences``: the free motions in words, by body and direction."""
+
+    basis: np.ndarray
+    massless: np.ndarray
+    sentences: tuple[str, ...]
+
+    @property
+    def count(self) -> int:
+        return self.basis.shape[1]
+
+
+def length_scale(structure) -> float:
+    """The model's size (m): the diagonal of the box around all nodes, at least 1 mm."""
+    return structure.length_scale
+
+
+def rigid_coordinates(structure) -> tuple[np.ndarray, list[str]]:
+    """``R`` (n_dof, 6 n_bodies): rigid motions of each body about its centre, rotations
+    scaled by the model's size (so that every coordinate is a length), and body names."""
+    return structure.rigid_coordinates, list(structure.parts)
+
+
+def held_rows(k: np.ndarray, reference: np.ndarray, ell: float) -> np.ndarray:
+    """Rows (h, 6) of the relative motions a joint holds, joint frame, rotations in metres."""
+    d = np.array([1.0, 1.0, 1.0, 1 / ell, 1 / ell, 1 / ell])
+    ks = d[:, None] * k * d[None, :]
+    lam, vec = np.linalg.eigh(0.5 * (ks + ks.T))
+    ref = d[:, None] * reference * d[None, :]
+    scale = max(float(np.abs(np.linalg.eigvalsh(0.5 * (ref + ref.T))).max()),
+                float(np.abs(lam).max()))
+    if scale <= 0:
+        return np.zeros((0, 6))
+    sel = vec[:, lam > JOINT_RANK * scale]
+    return sel.T * d[None, :]  # rows act on delta (m, rad): v . D delta
+
+
+def constraint_rows(system, tangents=None) -> np.ndarray:
+    """Rows (nr, 6 n_bodies) that a free motion (in rigid coordinates) must satisfy."""
+    st, pl = system.structure, system.placement
+    r, _ = rigid_coordinates(st)
+    ell = length_scale(st)
+    rows = []
+    tangents = system.tangents if tangents is None else tangents
+    for c, kt in zip(pl.connections, tangents):
+        if not c.dofs.size:
+            continue
+        ref = c.law.reference_stiffness()
+        # a linear law holds what its reference holds; only load-dependent ones are read
+        # from their tangent at this state
+        held = (st.held.get(c.joint) if c.law.linear or kt is ref else None)
+        if held is None:
+            held = held_rows(kt, ref, ell)
+        if held.size:
+            rows.append(held @ (c.B @ r[c.dofs]))
+    for c in list(st.static_constraints) + list(pl.constraints):
+        rows.append(c.C @ r[c.dofs])
+    if not rows:
+        return np.zeros((0, r.shape[1]))
+    a = np.vstack(rows)
+    n = np.linalg.norm(a, axis=1)
+    keep = n > 0
+    return a[keep] / n[keep, None]
+
+
+def free_motions(system, tangents=None) -> FreeMotions:
+    """The free motions of ``system`` (at its tangents, or at ``tangents``), from the
+    structure. See the module notes."""
+    st = system.structure
+    r, names = rigid_coordinates(st)
+    a = constraint_rows(system, tangents)
+    ncol = r.shape[1]
+    if a.shape[0]:
+        _, s, vt = la.svd(a, full_matrices=True)
+        rank = int(np.sum(s > NULL_TOLERANCE))
+        null = vt[rank:].T
+    else:
+        null = np.eye(ncol)
+    empty = np.zeros((st.n_dof, 0))
+    if null.shape[1] == 0:
+        return FreeMotions(empty, empty, ())
+    # coordinates without inertia: the rotations of point masses
+    massless_cols = np.zeros(ncol, dtype=bool)
+    for i, n in enumerate(names):
+        p = st.parts[n]
+        if isinstance(p, RigidPart) and p.massless_rotation():
+            massless_cols[6 * i + 3:6 * i + 6] = True
+    massless = empty
+    if massless_cols.any():
+        # free motions inside the massless coordinates, and the rest (orthogonal to them)
+        sub = null[~massless_cols]
+        _, s2, v2 = la.svd(sub, full_matrices=True)
+        rk = int(np.sum(s2 > NULL_TOLERANCE))
+        inside = null @ v2[rk:].T
+        null = null @ v2[:rk].T
+        if inside.shape[1]:
+            massless = r @ inside
+            massless = massless / np.linalg.norm(massless, axis=0)
+    if null.shape[1] == 0:
+        return FreeMotions(empty, massless, ())
+    q = r @ null
+    m = system.M
+    gram = q.T @ (m @ q)
+    lam, vec = np.linalg.eigh(0.5 * (gram + gram.T))
+    basis = q @ (vec / np.sqrt(np.clip(lam, np.finfo(float).tiny, None)))
+    from .labels import describe_free_motions
+
+    return FreeMotions(basis, massless, tuple(describe_free_motions(st, null, names, m, r)))
