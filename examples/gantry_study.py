@@ -12,8 +12,10 @@ import numpy as np
 import machdyn
 from machdyn.analysis.operating import Stiffness
 from machdyn.analysis.sweep import grid, sweep
+from machdyn.joints.linear import ConstantScrew
 
 X = np.linspace(-0.4, 0.4, 41)
+CENTRE = int(np.argmin(np.abs(X)))  # the pose X = 0
 
 
 def y_carriages(result):
@@ -38,6 +40,19 @@ def timoshenko(model):
         if isinstance(b, machdyn.BeamBody) else b for b in model.bodies))
 
 
+def constant_x_screw(model, stiffness: float):
+    """The model with the X screw's stiffness held at ``stiffness`` (N/m) at every pose."""
+    return dataclasses.replace(model, joints=tuple(
+        dataclasses.replace(j, law=ConstantScrew(stiffness)) if j.name == "x_screw" else j
+        for j in model.joints))
+
+
+def y_mode(result):
+    """The tracked curve labelled "translation Y" at X = 0 (Hz over the poses), or None."""
+    curves = [c for c in range(result.n_modes) if "translation Y" in result.labels[CENTRE][c]]
+    return result.frequency_hz[:, curves[0]] if curves else None
+
+
 def study(model=None) -> dict:
     model = model or machdyn.load(machdyn.example_path())
     poses = grid({"X": X})
@@ -47,8 +62,11 @@ def study(model=None) -> dict:
     loads = load.load_N[:, yc]
     law = model.joints[0].law
     k0 = law.evaluate(np.zeros(6))[1]
-    y_curve = [c for c in range(load.n_modes) if "translation Y" in load.labels[20][c]]
-    f_y = load.frequency_hz[:, y_curve[0]] if y_curve else None
+    f_y = y_mode(load)
+    x_screw = load.joint_names.index("x_screw")
+    k_x_screw = load.stiffness_N_per_m[:, x_screw]
+    # the same sweep with the X screw held at its stiffness at X = -0.4 m (the largest)
+    f_y_const = y_mode(sweep(constant_x_screw(model, float(k_x_screw[0])), poses, n=8))
     # the paper's reading of eqs 21-23: every ball at preload plus its share of the load,
     # applied to machdyn's carriage loads (Q0 = P / (N sin a), "all balls" convention)
     n_balls, alpha, preload = 48, np.radians(45.0), 0.06 * 95e3
@@ -59,7 +77,9 @@ def study(model=None) -> dict:
     return {
         "load": load,
         "ideal": ideal,
+        "y_carriage_loads_N": loads,
         "load_ratio": float(loads.max() / loads.min()),
+        "load_ratio_at_centre": float(loads[CENTRE].max() / loads[CENTRE].min()),
         "load_range_N": (float(loads.min()), float(loads.max())),
         "normal_variation": variation(load.stiffness_N_per_m[:, yc]),
         "lateral_variation": variation(load.lateral_stiffness_N_per_m[:, yc]),
@@ -69,6 +89,10 @@ def study(model=None) -> dict:
         "zero_load_normal_N_per_m": float(k0[2, 2]),
         "zero_load_lateral_N_per_m": float(k0[1, 1]),
         "y_mode_variation": (float(np.ptp(f_y) / f_y.mean()) if f_y is not None else None),
+        "y_mode_range_hz": ((float(f_y.min()), float(f_y.max())) if f_y is not None else None),
+        "y_mode_variation_constant_x_screw": (float(np.ptp(f_y_const) / f_y_const.mean())
+                                              if f_y_const is not None else None),
+        "x_screw_stiffness_N_per_m": (float(k_x_screw[0]), float(k_x_screw[-1])),
         "curve_variation": np.ptp(load.frequency_hz, axis=0) / load.frequency_hz.mean(axis=0),
         "load_vs_ideal": load.frequency_hz / ideal.frequency_hz - 1.0,
         "timoshenko_change": ti / eb - 1.0,
@@ -84,7 +108,10 @@ def main() -> None:
     s = study()
     load = s["load"]
     print(f"additional load of the Y carriages: {s['load_range_N'][0]:.0f} .. "
-          f"{s['load_range_N'][1]:.0f} N, ratio largest/smallest {s['load_ratio']:.2f}")
+          f"{s['load_range_N'][1]:.0f} N, ratio largest/smallest {s['load_ratio']:.2f} "
+          f"over the sweep, {s['load_ratio_at_centre']:.2f} at X = 0")
+    print(f"X-screw stiffness: {s['x_screw_stiffness_N_per_m'][0]:.3g} N/m at X = {X[0]:g} m, "
+          f"{s['x_screw_stiffness_N_per_m'][1]:.3g} N/m at X = {X[-1]:g} m")
     print(f"carriage stiffness, largest difference between the four carriages at one pose: "
           f"normal {100 * s['normal_spread']:.1f} %, lateral (tangential) "
           f"{100 * s['lateral_spread']:.1f} %; largest change of one carriage over the sweep: "
@@ -97,12 +124,17 @@ def main() -> None:
           f"{100 * s['paper_reading_variation']:.1f} %, zero-load "
           f"{s['paper_reading_zero_load']:.3e} N/m")
     if s["y_mode_variation"] is not None:
-        print(f"Y-translation mode varies by {100 * s['y_mode_variation']:.2f} % over the sweep")
+        lo, hi = s["y_mode_range_hz"]
+        print(f"Y-translation mode varies by {100 * s['y_mode_variation']:.2f} % over the sweep "
+              f"({lo:.2f} .. {hi:.2f} Hz)")
+    if s["y_mode_variation_constant_x_screw"] is not None:
+        print(f"  with the X-screw stiffness held at its X = {X[0]:g} m value: "
+              f"{100 * s['y_mode_variation_constant_x_screw']:.2f} %")
     print("tracked modes (label at X = 0), range over the sweep, load-dependent vs ideal:")
     for c in range(load.n_modes):
         f = load.frequency_hz[:, c]
         d = s["load_vs_ideal"][:, c]
-        print(f"  {c + 1}: {load.labels[20][c]:<28} {f.min():7.2f} .. {f.max():7.2f} Hz "
+        print(f"  {c + 1}: {load.labels[CENTRE][c]:<28} {f.min():7.2f} .. {f.max():7.2f} Hz "
               f"({100 * s['curve_variation'][c]:4.1f} %), vs ideal {100 * d.min():+5.1f} .. "
               f"{100 * d.max():+5.1f} %")
     print("Timoshenko vs Euler-Bernoulli at X = 0: " + ", ".join(

@@ -20,6 +20,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import scipy.linalg as sla
+from numpy.polynomial import Polynomial
 from scipy.optimize import brentq
 
 from machdyn.elements.beam import (
@@ -552,23 +553,83 @@ def test_timoshenko_convergence_from_above():
     assert min(rates) > 1.8, rates
 
 
-def test_beam_mass_signatures_agree():
-    sec, L = STOCKY, 0.15
+def _timoshenko_plane_shapes(L, phi):
+    """Shape functions of one bending plane for the nodal values [v1, psi1, v2, psi2], built
+    here from the static Timoshenko equations (not from machdyn.elements.beam):
+    (k G A (v' - psi))' = 0 and (E I psi')' + k G A (v' - psi) = 0 without load give a cubic
+    v = c0 + c1 x + c2 x^2 + c3 x^3 and psi = v' - gamma with the constant shear strain
+    gamma = -E I v'''(x) / (k G A) = -(Phi L^2 / 2) c3. Returns two lists of four numpy
+    Polynomials in x (m): the deflections and the section rotations."""
+    g = phi * L**2 / 2  # psi = c1 + 2 c2 x + (3 x^2 + g) c3
+    a = np.array([[1.0, 0.0, 0.0, 0.0],              # v(0)
+                  [0.0, 1.0, 0.0, g],                # psi(0)
+                  [1.0, L, L**2, L**3],              # v(L)
+                  [0.0, 1.0, 2 * L, 3 * L**2 + g]])  # psi(L)
+    coef = np.linalg.solve(a, np.eye(4))  # column j: the cubic whose nodal values are e_j
+    nv = [Polynomial(coef[:, j]) for j in range(4)]
+    npsi = [v.deriv() + Polynomial([g * coef[3, j]]) for j, v in enumerate(nv)]
+    return nv, npsi
+
+
+def _plane_mass(L, rho_a, rho_i, phi):
+    """int_0^L rho A Nv^T Nv + rho I Npsi^T Npsi dx, integrated exactly (polynomial
+    antiderivatives, no quadrature rule)."""
+    nv, npsi = _timoshenko_plane_shapes(L, phi)
+    m = np.zeros((4, 4))
+    for i in range(4):
+        for j in range(4):
+            q = (rho_a * nv[i] * nv[j] + rho_i * npsi[i] * npsi[j]).integ()
+            m[i, j] = q(L) - q(0.0)
+    return m
+
+
+@pytest.mark.parametrize("shear", [None, STOCKY_AS], ids=["EB", "Timoshenko"])
+def test_beam_mass_against_independent_timoshenko_shapes(shear):
+    """beam_mass (shear areas, E and G in, matrix out) against the consistent mass of shape
+    functions derived in the test from the Timoshenko equations and integrated exactly, with
+    the shear parameters Phi = 12 E I / (G As L^2) computed here too. Also: those shapes are
+    beam_shape's, and Phi = 0 gives the classical Euler-Bernoulli matrices."""
+    sec, L = STOCKY, 0.1
+    a, iy, iz = sec["A"], sec["Iy"], sec["Iz"]
+    if shear is None:
+        m = beam_mass(L, RHO, a, iy, iz)
+        phi_z = phi_y = 0.0
+    else:
+        asy, asz = shear
+        m = beam_mass(L, RHO, a, iy, iz, asy, asz, E=E, G=G)
+        phi_z = 12 * E * iz / (G * asy * L**2)  # x-y plane: bending about z, shear along y
+        phi_y = 12 * E * iy / (G * asz * L**2)  # x-z plane: bending about y, shear along z
+        assert phi_z > 0.4 and phi_y > 1.0  # shear matters in this short, stocky element
+    xy = [1, 5, 7, 11]  # v1, θz1, v2, θz2: θz is the rotation psi of the x-y plane
+    xz = [2, 4, 8, 10]  # w1, θy1, w2, θy2: θy = -psi of the x-z plane
+    sign = np.array([1.0, -1.0, 1.0, -1.0])
+    m_xy = _plane_mass(L, RHO * a, RHO * iz, phi_z)
+    m_xz = sign[:, None] * _plane_mass(L, RHO * a, RHO * iy, phi_y) * sign[None, :]
+    tol = 1e-13 * np.abs(m).max()
+    np.testing.assert_allclose(m[np.ix_(xy, xy)], m_xy, rtol=1e-11, atol=tol)
+    np.testing.assert_allclose(m[np.ix_(xz, xz)], m_xz, rtol=1e-11, atol=tol)
+    # the bending planes couple neither with each other nor with axial and torsion
+    others = np.setdiff1d(np.arange(12), xy)
+    assert np.abs(m[np.ix_(xy, others)]).max() == 0.0
+    # the same shapes as beam_shape at interior points (x-y plane)
+    nv, npsi = _timoshenko_plane_shapes(L, phi_z)
+    xi = np.array([0.1, 0.37, 0.8])
+    n = beam_shape(L, xi, phi_y, phi_z)
+    for j, col in enumerate(xy):
+        np.testing.assert_allclose(n[:, 1, col], nv[j](xi * L), rtol=1e-12, atol=1e-14)
+        np.testing.assert_allclose(n[:, 5, col], npsi[j](xi * L), rtol=1e-12, atol=1e-12)
+    if shear is None:
+        # Phi = 0: the classical consistent mass plus rotary inertia (e.g. Przemieniecki)
+        mA = RHO * a * L / 420.0 * np.array(
+            [[156, 22 * L, 54, -13 * L], [22 * L, 4 * L**2, 13 * L, -3 * L**2],
+             [54, 13 * L, 156, -22 * L], [-13 * L, -3 * L**2, -22 * L, 4 * L**2]])
+        mI = RHO * iz / (30.0 * L) * np.array(
+            [[36, 3 * L, -36, 3 * L], [3 * L, 4 * L**2, -3 * L, -L**2],
+             [-36, -3 * L, 36, -3 * L], [3 * L, -L**2, -3 * L, 4 * L**2]])
+        np.testing.assert_allclose(m[np.ix_(xy, xy)], mA + mI, rtol=1e-14, atol=1e-20)
+
+
+def test_timoshenko_mass_needs_the_moduli():
     asy, asz = STOCKY_AS
-    phi_y, phi_z = shear_parameters(L, E, G, sec["Iy"], sec["Iz"], asy, asz)
-    m1 = beam_mass(L, RHO, sec["A"], sec["Iy"], sec["Iz"], asy, asz, E=E, G=G)
-    m2 = beam_mass_phi(L, RHO, sec["A"], sec["Iy"], sec["Iz"], phi_y, phi_z)
-    np.testing.assert_array_equal(m1, m2)
-    # Phi = 0 is exactly the Euler-Bernoulli consistent mass (+ rotary inertia).
-    m_eb = beam_mass(L, RHO, sec["A"], sec["Iy"], sec["Iz"])
-    np.testing.assert_array_equal(m_eb, beam_mass_phi(L, RHO, sec["A"], sec["Iy"], sec["Iz"]))
-    mA = RHO * sec["A"] * L / 420.0 * np.array(
-        [[156, 22 * L, 54, -13 * L], [22 * L, 4 * L**2, 13 * L, -3 * L**2],
-         [54, 13 * L, 156, -22 * L], [-13 * L, -3 * L**2, -22 * L, 4 * L**2]])
-    mI = RHO * sec["Iz"] / (30.0 * L) * np.array(
-        [[36, 3 * L, -36, 3 * L], [3 * L, 4 * L**2, -3 * L, -L**2],
-         [-36, -3 * L, 36, -3 * L], [3 * L, -L**2, -3 * L, 4 * L**2]])
-    xy = [1, 5, 7, 11]
-    np.testing.assert_allclose(m_eb[np.ix_(xy, xy)], mA + mI, rtol=1e-14, atol=1e-20)
     with pytest.raises(ValueError, match="E and G"):
-        beam_mass(L, RHO, sec["A"], sec["Iy"], sec["Iz"], asy, asz)
+        beam_mass(0.15, RHO, STOCKY["A"], STOCKY["Iy"], STOCKY["Iz"], asy, asz)

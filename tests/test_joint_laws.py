@@ -18,10 +18,10 @@ Validation sources (numbers quoted where they are used; see docs/validation-join
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 import pytest
+from scipy.optimize import brentq
 
 from machdyn.joints import (
     Arrangement,
@@ -50,6 +50,41 @@ TABLE2 = dict(ball_diameter=9.525e-3, conformity=0.54, n_balls=48, contact_angle
 
 def table2(**kw) -> HertzCarriage:
     return HertzCarriage.from_geometry(**{**TABLE2, **kw})
+
+
+def hamrock_brewe_kh(D: float, f: float, E: float = 208e9, nu: float = 0.3) -> float:
+    """Kh (m N^-2/3) of one ball in a groove of conformity f on a straight raceway, steel on
+    steel, written out here from Hamrock & Brewe (1983) (not taken from machdyn.joints.hertz):
+    Rx = D/2, 1/Ry = 2/D - 1/(f D), alpha_r = Ry/Rx, k = 1.0339 alpha_r^0.636,
+    E = 1.0003 + 0.5968/alpha_r, F = 1.5277 + 0.6023 ln(alpha_r), E' = E/(1 - nu^2) and
+    delta = F [9/(2 E R) (Q/(pi k E'))^2]^(1/3)."""
+    rx = D / 2
+    ry = f * D * rx / (f * D - rx)
+    R = rx * ry / (rx + ry)
+    ratio = ry / rx
+    k = 1.0339 * ratio**0.636
+    e_int = 1.0003 + 0.5968 / ratio
+    f_int = 1.5277 + 0.6023 * math.log(ratio)
+    e_eff = E / (1 - nu**2)
+    return f_int * (4.5 / (e_int * R)) ** (1 / 3) * (math.pi * k * e_eff) ** (-2 / 3)
+
+
+def four_row_normal(load: float, kh: float, n_balls: int, alpha: float, q0: float):
+    """Closed form of a preloaded four-row carriage under a pure normal load (compression
+    positive), both row groups in contact: the upper balls approach by a0 + s sin(a), the
+    lower by a0 - s sin(a) (a0 = kh q0^(2/3)), Q(a) = (a/kh)^(3/2), and
+    load = (N/2) sin(a) [Q_up - Q_low], K_nn = (N/2) sin^2(a) (k_up + k_low) with
+    k = (3/2) Q^(1/3)/kh. Returns K_nn (N/m)."""
+    a0 = kh * q0 ** (2 / 3)
+    sa = math.sin(alpha)
+
+    def force(s):
+        return n_balls / 2 * sa * (((a0 + s * sa) / kh) ** 1.5
+                                   - (max(a0 - s * sa, 0.0) / kh) ** 1.5) - load
+
+    s = brentq(force, 0.0, a0 / sa, xtol=1e-16, rtol=1e-14)
+    q_up, q_low = ((a0 + s * sa) / kh) ** 1.5, ((a0 - s * sa) / kh) ** 1.5
+    return n_balls / 2 * sa**2 * 1.5 * (np.cbrt(q_up) + np.cbrt(q_low)) / kh
 
 
 # =========================================================================== Hertz
@@ -130,10 +165,13 @@ class TestPointContact:
         assert hb.ellipticity == pytest.approx(ex.ellipticity, rel=0.01)
 
     def test_table2_contact_constant(self):
-        """Recorded for docs/joint-laws.md: one groove contact of Table 2."""
+        """One groove contact of Table 2, the constant docs/joint-laws.md quotes."""
         c = point_contact(9.525e-3, 0.54)
         assert c.Rx == pytest.approx(4.7625e-3)
         assert c.Ry == pytest.approx(0.54 * 9.525e-3 / 0.08)
+        # independent: the Hamrock-Brewe formulas written out in this file
+        assert c.Kh == pytest.approx(hamrock_brewe_kh(9.525e-3, 0.54), rel=1e-12)
+        # regression value: machdyn's own output as quoted in the docs, kept to catch change
         assert c.Kh == pytest.approx(1.2402e-7, rel=1e-3)
 
     def test_stiffness_is_derivative_of_load(self):
@@ -194,6 +232,14 @@ class TestHertzCarriage:
     def test_table2_zero_load_stiffness(self):
         """The numbers reported in docs/joint-laws.md (paper's 'ideal' value: 7.5e8 N/m)."""
         f, K = table2().evaluate(np.zeros(6))
+        # independent closed form: N balls at Q0 = P / ((N/2) sin a) (opposed rows), each
+        # (3/2) Q0^(1/3) / Kh_ball along its contact line, Kh_ball = two grooves in series
+        n, alpha, P = 48, math.radians(45.0), 0.06 * 95e3
+        q0 = P / (n / 2 * math.sin(alpha))
+        kh_ball = 2 * hamrock_brewe_kh(9.525e-3, 0.54)
+        closed = n * 1.5 * q0 ** (1 / 3) / kh_ball * math.sin(alpha) ** 2
+        assert normal_stiffness(K) == pytest.approx(closed, rel=1e-12)
+        # regression value: machdyn's own output as quoted in the docs, kept to catch change
         assert normal_stiffness(K) == pytest.approx(1.009e9, rel=2e-3)
         assert lateral_stiffness(K) == pytest.approx(normal_stiffness(K), rel=1e-12)
         assert np.abs(f).max() < 1e-9 * 5700.0  # the preload balances internally
@@ -339,6 +385,27 @@ class TestHertzCarriage:
         beyond = [law.stiffness_at_load(x)[2, 2] for x in np.linspace(1.1, 4, 6) * lift_off]
         assert np.all(np.diff(beyond) > 0)
 
+    def test_stiffness_under_load_quoted_in_the_gantry_doc(self):
+        """docs/gantry-example.md: the complete law gives -1 % at 5 kN and -5 % at 10 kN,
+        1/sqrt(2) of the zero-load value once the lower rows lift off at 2.83 P = 16 kN.
+        Against the pure-normal-load closed form written out in this file."""
+        law = table2()
+        n, alpha, P = 48, math.radians(45.0), 0.06 * 95e3
+        q0 = P / (n / 2 * math.sin(alpha))
+        kh = 2 * hamrock_brewe_kh(9.525e-3, 0.54)
+        k0 = law.evaluate(np.zeros(6))[1][2, 2]
+        assert k0 == pytest.approx(four_row_normal(0.0, kh, n, alpha, q0), rel=1e-12)
+        change = {}
+        for load in (5e3, 10e3, 16e3):
+            k = law.stiffness_at_load(load)[2, 2]
+            assert k == pytest.approx(four_row_normal(load, kh, n, alpha, q0), rel=1e-9)
+            change[load] = k / k0 - 1
+        assert round(100 * change[5e3]) == -1 and round(100 * change[10e3]) == -5
+        assert 2**1.5 * P == pytest.approx(16e3, rel=0.01)
+        # just below lift-off the lower balls carry nothing more: half the balls, 1/sqrt(2)
+        just_below = law.stiffness_at_load(0.999999 * 2**1.5 * P)[2, 2]
+        assert just_below / k0 == pytest.approx(1 / math.sqrt(2), rel=1e-3)
+
     def test_pitch_and_yaw_from_ball_positions(self):
         """Balls spread uniformly over the row length L (cell centres): sum x^2 =
         Z L^2 (Z^2 - 1)/(12 Z) per row; K_pitch = 4 k0 sin^2 sum x^2, K_yaw = 4 k0 cos^2 ..."""
@@ -393,17 +460,7 @@ class TestHertzCarriage:
         assert np.all(K == 0.0) and np.all(f == 0.0)
         assert law.stiffness_at_load(1000.0)[2, 2] > 0
 
-    def test_evaluate_is_fast(self):
-        """Target < 50 us per call (measured ~11 us on the development machine)."""
-        law = table2()
-        d = np.array([0, 1e-6, -2e-6, 1e-5, 2e-5, -1e-5])
-        best = math.inf
-        for _ in range(5):
-            t = time.perf_counter()
-            for _ in range(2000):
-                law.evaluate(d)
-            best = min(best, (time.perf_counter() - t) / 2000)
-        assert best < 50e-6
+    # the time evaluate() takes is measured by benchmarks/carriage_law.py, not asserted
 
     def test_validation(self):
         with pytest.raises(ValueError, match="multiple of 4"):

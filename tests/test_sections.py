@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import time
 import warnings
 
 import numpy as np
@@ -266,11 +265,7 @@ def test_polygon_vertex_order_reversed_gives_the_same_section():
     assert polygon([*TRAPEZOID_001, TRAPEZOID_001[0]]).A == pytest.approx(p.A, rel=1e-15)
 
 
-def test_paper_001_trapezoid_polygon_is_fast():
-    polygon(TRAPEZOID_001)
-    start = time.perf_counter()
-    polygon(TRAPEZOID_001)
-    assert time.perf_counter() - start < 1.0  # measured about 0.05 s
+# the time polygon() takes is measured by benchmarks/sections_torsion.py, not asserted
 
 
 # ---------------------------------------------------------------------------------------------
@@ -372,9 +367,7 @@ def test_channel_pilkey_b_2():
     channel = [(-t / 2, -h / 2 - t / 2), (b, -h / 2 - t / 2), (b, -h / 2 + t / 2),
                (t / 2, -h / 2 + t / 2), (t / 2, h / 2 - t / 2), (b, h / 2 - t / 2),
                (b, h / 2 + t / 2), (-t / 2, h / 2 + t / 2)]
-    start = time.perf_counter()
-    p = polygon(channel)
-    assert time.perf_counter() - start < 1.0  # measured about 0.1 s
+    p = polygon(channel)  # its run time: benchmarks/sections_torsion.py
     assert p.A == pytest.approx(34.0, rel=1e-13)
     assert p.centroid_y == pytest.approx(1.875, rel=1e-13)
     assert p.Iy == pytest.approx(1787.83333, rel=1e-8)  # Pilkey's Ixx
