@@ -1,36 +1,77 @@
 """Many poses: operating point and modes at each, modes tracked by MAC across poses.
 
-Each pose is a pure function of (model, pose), so poses can be evaluated in any order, in
-parallel processes, or on a cluster, and the result is the same. Tracking runs afterwards,
-in pose order, in the calling process.
+The work unit is a chunk of poses: :func:`evaluate_poses` ``(model, poses, options)`` is a
+pure function that prepares the structure itself, so chunks run in any order and in any
+map-like engine (in the calling process, threads, processes, a cluster) with the same result
+bit for bit. Tracking runs afterwards, in pose order, in the calling process. Where a match
+between a pose and its reference pose is ambiguous (MAC below a threshold), the step between
+them is bisected: intermediate poses are evaluated (as chunks again) and the curves are
+tracked through them. Intermediate poses serve tracking only; results are reported at the
+requested poses.
 """
 
 from __future__ import annotations
 
 import itertools
+import math
+import threading
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass
+from contextlib import ExitStack, contextmanager
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from ..errors import MachdynError
+from ..errors import MachdynError, MechanismError
 from ..labels import label_mode
 from ..model.core import Model
 from ..placement import check_pose, place
 from ..structure import Structure, prepare
-from .modal import modal
-from .operating import JointState, Stiffness, linearised
+from ..system import System, assemble
+from .modal import ModalResult, modal
+from .operating import JointState, Stiffness, linearised, system_at
 
-#: Extra modes solved beyond those reported, so that a mode crossing into the band from
-#: above can be followed.
+#: Extra elastic modes solved beyond those reported, so that a mode crossing into the band
+#: from above can be followed.
 TRACK_MARGIN = 4
+#: A match between two poses with a MAC below this is ambiguous: the step is refined.
+MAC_THRESHOLD = 0.8
+#: Bisection levels per requested step (a step is split into at most 2**levels parts) ...
+REFINE_LEVELS = 6
+#: ... and intermediate poses per sweep, at most.
+REFINE_POSES = 64
+#: Chunks per worker when poses are mapped over an executor (load balance vs overhead).
+CHUNKS_PER_WORKER = 4
+
+
+@dataclass(frozen=True)
+class PoseOptions:
+    """How every pose of a sweep is computed (the same for all chunks of a sweep).
+
+    ``n_solve`` elastic modes are solved at each pose (rigid-body modes come on top);
+    ``compare_ideal`` also solves the zero-load ("ideal") system and matches its modes to
+    the load-dependent ones by MAC.
+    """
+
+    n_solve: int
+    stiffness: Stiffness = Stiffness.LOAD
+    gravity: tuple | None = None
+    loads: dict | None = None
+    compare_ideal: bool = False
 
 
 @dataclass(frozen=True)
 class PoseResult:
-    """What one pose gives: modes in ascending order (mass-normalised ``shapes``,
-    eigenvalues ``omega2``), joint states, iterations."""
+    """What one pose gives.
+
+    ``frequency_hz``, ``omega2`` and ``shapes`` (mass-normalised) are the elastic modes in
+    ascending order; the ``n_rigid`` rigid-body modes are left out and described by
+    ``mechanisms``. ``joints`` are the joint states at the operating point; at a mechanism
+    (ideal or linear joints: its modes need no statics) their stiffness is the zero-load
+    one, their loads zero without load and NaN (unknown) under load, and ``iterations`` 0. With
+    ``compare_ideal``, ``ideal_hz[i]`` is the frequency of the zero-load mode matched by MAC
+    to elastic mode ``i`` and ``ideal_mac[i]`` that MAC.
+    """
 
     pose: dict[str, float]
     frequency_hz: np.ndarray
@@ -38,31 +79,171 @@ class PoseResult:
     shapes: np.ndarray
     joints: tuple[JointState, ...]
     iterations: int
+    n_rigid: int = 0
+    mechanisms: tuple[str, ...] = ()
+    ideal_hz: np.ndarray | None = None
+    ideal_mac: np.ndarray | None = None
+
+
+def _pose_text(pose: dict[str, float]) -> str:
+    return ", ".join(f"{k} = {v:g} m" for k, v in pose.items()) or "no axes"
+
+
+def elastic_modes(system: System, n: int) -> ModalResult:
+    """At least ``n`` elastic modes (as many as the system has, if fewer) above its
+    rigid-body modes. The first solve asks for ``n``; if rigid modes take part of them the
+    solve is repeated with ``n`` plus their number, so the count depends only on the system."""
+    k = n
+    while True:
+        res = modal(system, n=k, label=False)
+        n_rigid = int(np.count_nonzero(res.rigid))
+        if k - n_rigid >= n or res.frequency_hz.size < k or k >= system.n_free:
+            return res
+        k = n + n_rigid
+
+
+def _unloaded(system: System, loaded: bool) -> tuple[JointState, ...]:
+    """Joint states of a mechanism, whose statics is not solved, with the zero-load tangent:
+    without any load every joint's motion and force is zero; under load they are unknown
+    (NaN)."""
+    v = np.full(6, np.nan if loaded else 0.0)
+    return tuple(JointState(c.name, c.joint, c.kind, v, v, k, c.sense)
+                 for c, k in zip(system.placement.connections, system.tangents))
+
+
+def mac_matrix(a: np.ndarray, b: np.ndarray, m) -> np.ndarray:
+    """Mass-weighted modal assurance criterion between the columns of ``a`` and ``b``."""
+    ab = a.T @ (m @ b)
+    aa = np.einsum("ij,ij->j", a, m @ a)
+    bb = np.einsum("ij,ij->j", b, m @ b)
+    return ab**2 / np.outer(aa, bb)
+
+
+def _match(a: np.ndarray, b: np.ndarray, m) -> tuple[np.ndarray, np.ndarray]:
+    """Column of ``b`` matched to each column of ``a`` (Hungarian, largest total MAC) and
+    the MAC of each match; -1 and MAC 0 for columns of ``a`` left over when ``b`` has
+    fewer columns."""
+    mac = mac_matrix(a, b, m)
+    rows, cols = linear_sum_assignment(-mac)
+    out = np.full(a.shape[1], -1)
+    best = np.zeros(a.shape[1])
+    out[rows], best[rows] = cols, mac[rows, cols]
+    return out, best
 
 
 def evaluate_pose(structure: Structure, pose: dict[str, float], n: int,
                   stiffness: Stiffness = Stiffness.LOAD, gravity=None,
-                  loads: dict | None = None) -> PoseResult:
-    """Operating point, linearisation and the lowest ``n`` modes at one pose."""
+                  loads: dict | None = None, compare_ideal: bool = False) -> PoseResult:
+    """Operating point, linearisation and the lowest ``n`` elastic modes at one pose.
+
+    Rigid-body modes are counted and described, not tracked. A mechanism is an error only
+    where the modes need the statics (``Stiffness.LOAD`` with load-dependent joints, under
+    load): a machine under gravity cannot stand on a mechanism. Otherwise the joints are
+    taken at zero load, as :func:`~machdyn.analysis.operating.system_at` does.
+    """
     placement = place(structure, pose)
-    system, op = linearised(structure, placement, stiffness, gravity, loads)
-    res = modal(system, n=n, label=False)
-    if res.rigid.any():
-        raise MachdynError(f"at pose {placement.pose}: " + "; ".join(res.mechanisms))
-    return PoseResult(placement.pose, res.frequency_hz, res.omega**2, res.shapes, op.joints,
-                      op.iterations)
+    try:
+        system, op = linearised(structure, placement, stiffness, gravity, loads)
+        joints, iterations = op.joints, op.iterations
+    except MechanismError:
+        try:
+            system = system_at(structure, placement, stiffness, gravity, loads)
+        except MechanismError as exc:
+            raise MechanismError(exc.motions, f"at pose {_pose_text(placement.pose)}: the "
+                                 "operating point of the load-dependent joints") from None
+        g = structure.model.gravity if gravity is None else gravity
+        loaded = bool(np.any(np.asarray(g, float) != 0.0)) or any(
+            np.any(np.asarray(f, float) != 0.0) for f in (loads or {}).values())
+        joints, iterations = _unloaded(system, loaded), 0
+    res = elastic_modes(system, n)
+    el = ~res.rigid
+    shapes = res.shapes[:, el]
+    freq = res.frequency_hz[el]
+    omega2 = (res.omega**2)[el]
+    ideal_hz = ideal_mac = None
+    if compare_ideal:
+        ideal = elastic_modes(assemble(structure, placement), n)
+        ie = ~ideal.rigid
+        cols, ideal_mac = _match(shapes, ideal.shapes[:, ie], structure.M)
+        ideal_hz = np.where(cols >= 0, ideal.frequency_hz[ie][cols], np.nan)
+    return PoseResult(placement.pose, freq, omega2, shapes, joints, iterations,
+                      int(np.count_nonzero(res.rigid)), tuple(res.mechanisms), ideal_hz,
+                      ideal_mac)
+
+
+@contextmanager
+def blas_threads(structure: Structure):
+    """One BLAS thread for small dense systems (threads only cost time below ~1000 DOF;
+    parallelism is across poses), the library's default otherwise.
+
+    The BLAS thread count is a property of the process, and OpenBLAS does not honour a
+    change made from the main thread while another thread that changed it lives; so only a
+    process's main thread changes it. Work units in worker threads run under the setting of
+    their process, which :func:`sweep` sets around the evaluation."""
+    if structure.dense and threading.current_thread() is threading.main_thread():
+        from threadpoolctl import threadpool_limits
+
+        with threadpool_limits(limits=1, user_api="blas"):
+            yield
+    else:
+        yield
+
+
+def _evaluate(structure: Structure, poses: list[dict[str, float]], options: PoseOptions,
+              progress=None) -> list[PoseResult]:
+    out = []
+    with blas_threads(structure):
+        for p in poses:
+            out.append(evaluate_pose(structure, p, options.n_solve, options.stiffness,
+                                     options.gravity, options.loads, options.compare_ideal))
+            if progress:
+                progress(len(out))
+    return out
+
+
+def evaluate_poses(model: Model, poses: list[dict[str, float]],
+                   options: PoseOptions) -> list[PoseResult]:
+    """The work unit of a sweep: every pose of ``poses`` (complete poses, m), in order.
+
+    Pure: it prepares its own structure (fast) and keeps nothing, so any map-like engine
+    can run it, anywhere. Small dense systems run on one BLAS thread (see
+    :func:`blas_threads`)."""
+    return _evaluate(prepare(model), poses, options)
+
+
+def _evaluate_task(task: tuple) -> list[PoseResult]:
+    return evaluate_poses(*task)
 
 
 @dataclass(frozen=True)
 class SweepResult:
-    """Results over poses. Arrays are ``[pose, ...]``; mode columns are tracked curves.
+    """Results over the requested poses. Arrays are ``[pose, ...]``; mode columns are
+    tracked curves.
 
-    ``axes`` are the swept axes (columns of ``poses``, m); ``fixed`` the others' positions.
+    ``axes`` are the swept axes (the union of the axes named by the poses, in the model's
+    order; columns of ``poses``, m, which hold the positions computed), ``fixed`` the other
+    axes' positions (m).
 
-    ``frequency_hz[p, c]`` is curve ``c`` at pose ``p`` (one physical mode, followed by MAC),
-    ``mode_index[p, c]`` its rank in ascending order at that pose (0-based), ``mac[p, c]``
-    the MAC with the same curve at the reference pose it was tracked from (1 at pose 0).
-    Joint arrays are ``[pose, joint]`` in the order of ``joint_names``.
+    ``frequency_hz[p, c]`` is elastic curve ``c`` at pose ``p`` (one physical mode, followed
+    by MAC; rigid-body modes are not tracked), ``mode_index[p, c]`` its rank among the
+    elastic modes at that pose in ascending order (0-based), ``mac[p, c]`` the MAC of the
+    match that brought the curve to pose ``p`` from its reference pose (the lowest along the
+    chain of intermediate poses where that step was refined; 1 at pose 0). ``min_mac[c]`` is
+    the lowest MAC along curve ``c``. ``mac_threshold`` is the MAC below which a step was
+    refined; ``refined_poses`` counts the intermediate poses evaluated for tracking (not
+    reported); ``warnings`` names every step whose match stayed below the threshold after
+    refinement, with its lowest MAC.
+
+    ``n_rigid[p]`` is the number of rigid-body (0 Hz) modes at pose ``p`` and
+    ``mechanisms[p]`` says in words which bodies are free and how.
+
+    ``frequency_ideal_hz[p, c]`` (with ``compare_ideal``; else None) is the frequency of the
+    mode of the zero-load ("ideal") system at pose ``p`` matched by MAC to curve ``c``, and
+    ``mac_ideal[p, c]`` that MAC (a sweep with ``Stiffness.IDEAL`` is its own comparison:
+    ``frequency_hz`` and MAC 1).
+
+    Joint arrays are ``[pose, joint]`` in the order of ``joint_names``; ``load_N`` is NaN at
+    a pose without static solution (a mechanism with ideal or linear joints under load).
     """
 
     axes: tuple[str, ...]
@@ -80,6 +261,24 @@ class SweepResult:
     stiffness_N_per_m: np.ndarray
     lateral_stiffness_N_per_m: np.ndarray
     iterations: np.ndarray
+    min_mac: np.ndarray | None = None
+    n_rigid: np.ndarray | None = None
+    mechanisms: tuple[tuple[str, ...], ...] | None = None
+    warnings: tuple[str, ...] = ()
+    refined_poses: int = 0
+    mac_threshold: float = MAC_THRESHOLD
+    frequency_ideal_hz: np.ndarray | None = None
+    mac_ideal: np.ndarray | None = None
+
+    def __post_init__(self):
+        # fields left out (results built by hand) get their neutral values
+        n_poses = len(self.poses)
+        if self.min_mac is None:
+            object.__setattr__(self, "min_mac", self.mac.min(axis=0, initial=1.0))
+        if self.n_rigid is None:
+            object.__setattr__(self, "n_rigid", np.zeros(n_poses, dtype=int))
+        if self.mechanisms is None:
+            object.__setattr__(self, "mechanisms", ((),) * n_poses)
 
     @property
     def n_modes(self) -> int:
@@ -91,22 +290,23 @@ class SweepResult:
 
 
 def grid(axes: dict[str, np.ndarray]) -> list[dict[str, float]]:
-    """All combinations of the axis values, the last axis varying fastest."""
+    """All combinations of the axis values, the last axis varying fastest.
+
+    Values within 1e-12 of an axis' span of 0 are exactly 0, so that reports print 0
+    (``linspace(-1, 0.2, 7)`` gives -1.1e-16 for it)."""
     names = list(axes)
-    return [dict(zip(names, map(float, combo)))
-            for combo in itertools.product(*(np.asarray(axes[a], float) for a in names))]
-
-
-def mac_matrix(a: np.ndarray, b: np.ndarray, m) -> np.ndarray:
-    """Mass-weighted modal assurance criterion between the columns of ``a`` and ``b``."""
-    ab = a.T @ (m @ b)
-    aa = np.einsum("ij,ij->j", a, m @ a)
-    bb = np.einsum("ij,ij->j", b, m @ b)
-    return ab**2 / np.outer(aa, bb)
+    values = []
+    for a in names:
+        v = np.array(axes[a], dtype=float).ravel()
+        span = float(np.ptp(v)) if v.size else 0.0
+        v[np.abs(v) <= 1e-12 * span] = 0.0
+        v[v == 0.0] = 0.0  # no -0.0
+        values.append(v)
+    return [dict(zip(names, map(float, combo))) for combo in itertools.product(*values)]
 
 
 def track(shapes: list[np.ndarray], m, reference: list[int]) -> tuple[np.ndarray, np.ndarray]:
-    """Curve-to-mode assignment over poses by MAC (Hungarian assignment).
+    """Curve-to-mode assignment over poses by MAC (Hungarian assignment), without refinement.
 
     ``reference[p]`` is the earlier pose that pose ``p`` is matched against. Returns
     ``order[p, c]`` (mode index of curve ``c`` at pose ``p``) and the MAC of each match.
@@ -117,11 +317,7 @@ def track(shapes: list[np.ndarray], m, reference: list[int]) -> tuple[np.ndarray
     order[0] = np.arange(n)
     for p in range(1, len(shapes)):
         ref = reference[p]
-        prev = shapes[ref][:, order[ref]]  # columns in curve order
-        mac = mac_matrix(prev, shapes[p], m)
-        rows, cols = linear_sum_assignment(-mac)
-        order[p, rows] = cols
-        macs[p, rows] = mac[rows, cols]
+        order[p], macs[p] = _match(shapes[ref][:, order[ref]], shapes[p], m)
     return order, macs
 
 
@@ -136,91 +332,180 @@ def _references(poses: np.ndarray) -> list[int]:
     return ref
 
 
-#: per-process state of a worker of ``sweep(jobs > 1)``: its own prepared structure
-_WORKER: dict = {}
+@dataclass
+class _Step:
+    """The chain of evaluated poses from a requested pose's reference to the pose itself;
+    ``depth[k]`` is the bisection level of the link from ``nodes[k]`` to ``nodes[k + 1]``."""
+
+    nodes: list[int]
+    depth: list[int] = field(default_factory=lambda: [0])
 
 
-def blas_threads(structure: Structure):
-    """One BLAS thread for small dense systems (threads only cost time below ~1000 DOF;
-    parallelism is across poses), the library's default otherwise."""
-    from contextlib import nullcontext
+def _track_steps(results: list[PoseResult], steps: list[_Step | None], m, n_track: int,
+                 n_report: int, threshold: float):
+    """Track curves through every step's chain. Returns ``order``, ``macs`` (lowest along
+    the chain) for the requested poses, and the ambiguous links ``(pose, link, lowest MAC)``
+    of the reported curves."""
+    n_req = len(steps)
+    order = np.zeros((n_req, n_track), dtype=int)
+    macs = np.ones((n_req, n_track))
+    order[0] = np.arange(n_track)
+    weak = []
+    for p in range(1, n_req):
+        nodes = steps[p].nodes
+        o = order[nodes[0]]
+        prev = results[nodes[0]].shapes[:, o]
+        low = np.ones(n_track)
+        for k, node in enumerate(nodes[1:]):
+            s = results[node].shapes[:, :n_track]
+            o, link = _match(prev, s, m)
+            np.minimum(low, link, out=low)
+            worst = float(link[:n_report].min())
+            if worst < threshold:
+                weak.append((p, k, worst))
+            prev = s[:, o]
+        order[p], macs[p] = o, low
+    return order, macs, weak
 
-    if structure.dense:
-        from threadpoolctl import threadpool_limits
 
-        return threadpool_limits(limits=1, user_api="blas")
-    return nullcontext()
+def _midpoint(a: dict[str, float], b: dict[str, float]) -> dict[str, float]:
+    return {k: 0.5 * (a[k] + b[k]) for k in a}
 
 
-def _init_worker(model: Model):
-    _WORKER["structure"] = prepare(model)
-    if _WORKER["structure"].dense:
-        from threadpoolctl import threadpool_limits
-
-        _WORKER["limits"] = threadpool_limits(limits=1, user_api="blas")
-
-
-def _worker_pose(args):
-    pose, n, stiffness, gravity, loads = args
-    r = evaluate_pose(_WORKER["structure"], pose, n, stiffness, gravity, loads)
-    return r
+def _chunks(items: list, parts: int) -> list[list]:
+    size = max(1, math.ceil(len(items) / max(parts, 1)))
+    return [items[i:i + size] for i in range(0, len(items), size)]
 
 
 def sweep(model: Model, poses: list[dict[str, float]], n: int = 8,
           stiffness: Stiffness = Stiffness.LOAD, gravity=None, loads: dict | None = None,
-          jobs: int = 1, progress=None) -> SweepResult:
-    """Evaluate every pose and track ``n`` modes across them.
+          jobs: int = 1, progress=None, *, executor=None, compare_ideal: bool = False,
+          mac_threshold: float = MAC_THRESHOLD, refine_levels: int = REFINE_LEVELS,
+          refine_poses: int = REFINE_POSES) -> SweepResult:
+    """Evaluate every pose and track ``n`` elastic modes across them.
 
-    ``jobs > 1`` evaluates poses in that many processes; the result does not depend on it.
-    ``progress``, if given, is called with the number of poses done.
+    A pose may name any subset of the axes; the others stand where
+    :func:`~machdyn.placement.check_pose` puts them, and the swept axes are all those named
+    by any pose. Rigid-body modes are counted and described per pose, not tracked.
+
+    Poses are evaluated in chunks by :func:`evaluate_poses`: in this process, or mapped
+    over ``executor`` (any object with ``.map(fn, iterable)``, e.g. a
+    ``concurrent.futures`` executor) in ``CHUNKS_PER_WORKER * jobs`` chunks; ``jobs > 1``
+    without an executor uses a process pool of that many workers. The result does not
+    depend on either. ``progress``, if given, is called with the number of poses done.
+
+    Where a reported curve's MAC between a pose and its reference pose is below
+    ``mac_threshold``, intermediate poses on the segment between them are evaluated
+    (bisection, at most ``refine_levels`` levels per step and ``refine_poses`` poses per
+    sweep) and the curves tracked through them; steps that stay ambiguous are named in
+    ``warnings``. ``compare_ideal`` (with ``Stiffness.LOAD``) also gives each curve's
+    zero-load ("ideal") frequency at every pose.
     """
     if not poses:
         raise MachdynError("a sweep needs at least one pose")
     if n < 1:
         raise MachdynError(f"the number of modes must be >= 1, got {n}")
-    structure = prepare(model)
-    n_solve = n + TRACK_MARGIN
+    if jobs < 1:
+        raise MachdynError(f"the number of jobs must be >= 1, got {jobs}")
+    if not 0.0 <= mac_threshold <= 1.0:
+        raise MachdynError(f"the MAC threshold must lie in [0, 1], got {mac_threshold}")
     # validate all poses before any work (a bad pose fails fast with a clear message)
     full = [check_pose(model, p) for p in poses]
-    results: list[PoseResult] = []
-    with blas_threads(structure):
-        if jobs > 1 and len(full) > 1:
-            results = _parallel(model, full, n_solve, stiffness, gravity, loads, jobs, progress)
-        else:
-            for i, p in enumerate(full):
-                results.append(evaluate_pose(structure, p, n_solve, stiffness, gravity, loads))
-                if progress:
-                    progress(i + 1)
-    swept = tuple(poses[0]) or tuple(a.name for a in model.axes)
-    return collect(swept, structure, results, n, stiffness)
+    named = set().union(*(p.keys() for p in poses))
+    axes = tuple(a.name for a in model.axes if a.name in named) or \
+        tuple(a.name for a in model.axes)
+    structure = prepare(model)
+    ideal_pass = compare_ideal and stiffness is Stiffness.LOAD
+    options = PoseOptions(n + TRACK_MARGIN, stiffness, gravity, loads, ideal_pass)
+    with ExitStack() as stack:
+        # the same BLAS setting for units run here or in threads of this process, and for
+        # the tracking below
+        stack.enter_context(blas_threads(structure))
+        if executor is None and jobs > 1 and len(full) > 1:
+            executor = stack.enter_context(ProcessPoolExecutor(max_workers=jobs))
+        parts = CHUNKS_PER_WORKER * jobs
+
+        def run(batch, opts, report=None):
+            if executor is None:
+                return _evaluate(structure, batch, opts, report)
+            out = []
+            tasks = [(model, c, opts) for c in _chunks(batch, parts)]
+            for chunk in executor.map(_evaluate_task, tasks):
+                out.extend(chunk)
+                if report:
+                    report(len(out))
+            return out
+
+        results = run(full, options, progress)
+        order, macs, warnings, added = _refine(
+            results, structure, axes, n, mac_threshold, refine_levels, refine_poses,
+            lambda batch: run(batch, PoseOptions(options.n_solve, stiffness, gravity, loads)))
+        return collect(axes, structure, results, order, macs, n, stiffness, warnings, added,
+                       mac_threshold, compare_ideal)
 
 
-def _parallel(model, full, n_solve, stiffness, gravity, loads, jobs, progress):
-    results = []
-    args = [(p, n_solve, stiffness, gravity, loads) for p in full]
-    with ProcessPoolExecutor(max_workers=jobs, initializer=_init_worker,
-                             initargs=(model,)) as ex:
-        chunk = max(1, len(args) // (4 * jobs))
-        for i, r in enumerate(ex.map(_worker_pose, args, chunksize=chunk)):
-            results.append(r)
-            if progress:
-                progress(i + 1)
-    return results
+def _refine(results: list[PoseResult], structure: Structure, axes: tuple[str, ...], n: int,
+            threshold: float, levels: int, budget: int, evaluate):
+    """Track the requested poses ``results``, bisecting ambiguous steps (``evaluate`` gives
+    the results of a batch of intermediate poses, appended to ``results``)."""
+    n_req = len(results)
+    poses = np.array([[r.pose[a] for a in axes] for r in results], dtype=float).reshape(
+        n_req, len(axes))
+    steps = [None] + [_Step([ref, p]) for p, ref in enumerate(_references(poses)) if p]
+    added = 0
+    while True:
+        n_track = min(r.frequency_hz.size for r in results)
+        order, macs, weak = _track_steps(results, steps, structure.M, n_track,
+                                         min(n, n_track), threshold)
+        todo = [(p, k) for p, k, _ in weak if steps[p].depth[k] < levels][:budget - added]
+        if not todo:
+            break
+        mids = [_midpoint(results[steps[p].nodes[k]].pose, results[steps[p].nodes[k + 1]].pose)
+                for p, k in todo]
+        first = len(results)
+        results.extend(evaluate(mids))
+        added += len(mids)
+        for i, (p, k) in reversed(list(enumerate(todo))):  # later links first: indices hold
+            st = steps[p]
+            st.nodes.insert(k + 1, first + i)
+            d = st.depth[k] + 1
+            st.depth[k:k + 1] = [d, d]
+    del results[n_req:]
+    warnings = []
+    lows: dict[int, float] = {}
+    for p, _, worst in weak:
+        lows[p] = min(worst, lows.get(p, 1.0))
+    limit = (f"the limit of {budget} intermediate poses per sweep" if added >= budget
+             else f"{levels} bisection levels")
+    for p, low in lows.items():
+        a, b = steps[p].nodes[0], p
+        warnings.append(
+            f"modes could not be tracked unambiguously between pose {a + 1} "
+            f"({_pose_text(dict(zip(axes, poses[a])))}) and pose {b + 1} "
+            f"({_pose_text(dict(zip(axes, poses[b])))}): lowest MAC {low:.3f} < "
+            f"{threshold:g} with {len(steps[p].nodes) - 2} intermediate poses ({limit})")
+    return order, macs, tuple(warnings), added
 
 
-def collect(axes: tuple[str, ...], structure: Structure, results: list[PoseResult], n: int,
-            stiffness: Stiffness) -> SweepResult:
-    """Assemble per-pose results into a tracked :class:`SweepResult` over the swept ``axes``."""
+def collect(axes: tuple[str, ...], structure: Structure, results: list[PoseResult],
+            order: np.ndarray, macs: np.ndarray, n: int, stiffness: Stiffness,
+            warnings: tuple[str, ...] = (), refined_poses: int = 0,
+            mac_threshold: float = MAC_THRESHOLD, compare_ideal: bool = False) -> SweepResult:
+    """Assemble per-pose results and their tracking (``order``, ``macs``: ``[pose, curve]``
+    over all tracked curves) into a :class:`SweepResult` of the ``n`` curves lowest at the
+    first pose, over the swept ``axes``."""
     poses = np.array([[r.pose[a] for a in axes] for r in results], dtype=float).reshape(
         len(results), len(axes))
-    n_avail = min(r.frequency_hz.size for r in results)
-    shapes = [r.shapes[:, :n_avail] for r in results]
-    order, macs = track(shapes, structure.M, _references(poses))
-    # report the n curves that are lowest at the first pose
     order, macs = order[:, :n], macs[:, :n]
     freq = np.array([r.frequency_hz[o] for r, o in zip(results, order)])
     labels = tuple(tuple(label_mode(structure, r.shapes[:, i], r.omega2[i]) for i in o)
                    for r, o in zip(results, order))
+    f_ideal = mac_ideal = None
+    if compare_ideal and stiffness is Stiffness.IDEAL:  # the swept system is the ideal one
+        f_ideal, mac_ideal = freq.copy(), np.ones_like(freq)
+    elif compare_ideal:
+        f_ideal = np.array([r.ideal_hz[o] for r, o in zip(results, order)])
+        mac_ideal = np.array([r.ideal_mac[o] for r, o in zip(results, order)])
     j0 = results[0].joints
     fixed = {k: v for k, v in results[0].pose.items() if k not in axes}
     return SweepResult(
@@ -232,4 +517,8 @@ def collect(axes: tuple[str, ...], structure: Structure, results: list[PoseResul
         stiffness_N_per_m=np.array([[j.stiffness_N_per_m for j in r.joints] for r in results]),
         lateral_stiffness_N_per_m=np.array([[j.lateral_stiffness_N_per_m for j in r.joints]
                                             for r in results]),
-        iterations=np.array([r.iterations for r in results]))
+        iterations=np.array([r.iterations for r in results]),
+        min_mac=macs.min(axis=0), n_rigid=np.array([r.n_rigid for r in results]),
+        mechanisms=tuple(r.mechanisms for r in results), warnings=warnings,
+        refined_poses=refined_poses, mac_threshold=mac_threshold,
+        frequency_ideal_hz=f_ideal, mac_ideal=mac_ideal)

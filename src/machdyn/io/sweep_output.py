@@ -1,32 +1,55 @@
-"""A sweep's results as JSON-ready data and CSV tables (units in every column name)."""
+"""A sweep's results as JSON-ready data, CSV tables (units in every column name) and the
+complete file set of a sweep."""
 
 from __future__ import annotations
 
 import csv
 import io
+import json
+import math
 
 from ..analysis.sweep import SweepResult
 
 
-def sweep_json(result: SweepResult) -> dict:
-    """``{"axes", "stiffness", "poses": [{"pose", "modes", "joints", "iterations"}]}``.
+def _num(v) -> float | None:
+    """A float for JSON; NaN (a quantity that does not exist at that pose) becomes null."""
+    v = float(v)
+    return None if math.isnan(v) else v
 
-    Modes are listed curve by curve (``curve`` is the tracked mode, ``mode`` its rank at this
-    pose, 1-based); for carriages ``load_N`` is the compressive normal load and
+
+def sweep_json(result: SweepResult) -> dict:
+    """``{"axes", "stiffness", "mac_threshold", "refined_poses", "warnings", "curves",
+    "poses": [{"pose", "iterations", "rigid_modes", "mechanisms", "modes", "joints"}]}``.
+
+    ``curves`` lists each tracked curve with its label at the first pose and ``min_mac``,
+    the lowest MAC along it. Modes are listed curve by curve (``curve`` is the tracked mode,
+    ``mode`` its rank among the elastic modes at this pose, 1-based), with
+    ``frequency_ideal_hz`` and ``mac_ideal`` when the sweep compared with the ideal joints;
+    ``rigid_modes`` counts the rigid-body modes at the pose (not tracked) and ``mechanisms``
+    describes them. For carriages ``load_N`` is the compressive normal load and
     ``stiffness_N_per_m`` the normal stiffness; for ball screws the axial force (tension
-    positive) and the axial stiffness.
+    positive) and the axial stiffness; ``load_N`` is null where the statics has no solution.
     """
+    ideal = result.frequency_ideal_hz is not None
     poses = []
     for p in range(len(result.poses)):
+        modes = []
+        for c in range(result.n_modes):
+            m = {"curve": c + 1, "mode": int(result.mode_index[p, c]) + 1,
+                 "frequency_hz": float(result.frequency_hz[p, c]),
+                 "label": result.labels[p][c], "mac": float(result.mac[p, c])}
+            if ideal:
+                m["frequency_ideal_hz"] = float(result.frequency_ideal_hz[p, c])
+                m["mac_ideal"] = float(result.mac_ideal[p, c])
+            modes.append(m)
         poses.append({
             "pose": result.pose(p),
             "iterations": int(result.iterations[p]),
-            "modes": [{"curve": c + 1, "mode": int(result.mode_index[p, c]) + 1,
-                       "frequency_hz": float(result.frequency_hz[p, c]),
-                       "label": result.labels[p][c], "mac": float(result.mac[p, c])}
-                      for c in range(result.n_modes)],
+            "rigid_modes": int(result.n_rigid[p]),
+            "mechanisms": list(result.mechanisms[p]),
+            "modes": modes,
             "joints": [{"name": n, "joint": g, "kind": k,
-                        "load_N": float(result.load_N[p, j]),
+                        "load_N": _num(result.load_N[p, j]),
                         "stiffness_N_per_m": float(result.stiffness_N_per_m[p, j]),
                         "lateral_stiffness_N_per_m":
                             float(result.lateral_stiffness_N_per_m[p, j])}
@@ -34,7 +57,12 @@ def sweep_json(result: SweepResult) -> dict:
                                                          result.joint_groups,
                                                          result.joint_kinds))],
         })
-    return {"axes": list(result.axes), "stiffness": result.stiffness.value, "poses": poses}
+    curves = [{"curve": c + 1, "label": result.labels[0][c],
+               "min_mac": float(result.min_mac[c])} for c in range(result.n_modes)]
+    return {"axes": list(result.axes), "stiffness": result.stiffness.value,
+            "mac_threshold": float(result.mac_threshold),
+            "refined_poses": int(result.refined_poses), "warnings": list(result.warnings),
+            "curves": curves, "poses": poses}
 
 
 def _csv(header: list[str], rows: list[list]) -> str:
@@ -45,12 +73,17 @@ def _csv(header: list[str], rows: list[list]) -> str:
     return buf.getvalue()
 
 
-def frequencies_csv(result: SweepResult) -> str:
-    """One row per pose: axis positions (m), then each tracked curve's frequency (Hz)."""
-    header = [f"{a}_m" for a in result.axes] + [f"curve{c + 1}_hz"
+def frequencies_csv(result: SweepResult, ideal: bool = False) -> str:
+    """One row per pose: axis positions (m), then each tracked curve's frequency (Hz,
+    ``curveN_hz``); with ``ideal``, the matched zero-load frequencies (``curveN_ideal_hz``)."""
+    if ideal and result.frequency_ideal_hz is None:
+        raise ValueError("this sweep was run without compare_ideal")
+    freq = result.frequency_ideal_hz if ideal else result.frequency_hz
+    tag = "_ideal" if ideal else ""
+    header = [f"{a}_m" for a in result.axes] + [f"curve{c + 1}{tag}_hz"
                                                  for c in range(result.n_modes)]
     rows = [[f"{v:.9g}" for v in result.poses[p]] +
-            [f"{f:.9g}" for f in result.frequency_hz[p]] for p in range(len(result.poses))]
+            [f"{f:.9g}" for f in freq[p]] for p in range(len(result.poses))]
     return _csv(header, rows)
 
 
@@ -62,15 +95,39 @@ def labels_csv(result: SweepResult) -> str:
 
 
 def joints_csv(result: SweepResult) -> str:
-    """One row per pose and joint: load (N), normal/axial and lateral stiffness (N/m)."""
+    """One row per pose and joint: load (N), normal/axial and lateral stiffness (N/m); an
+    empty load where the statics has no solution."""
     header = [f"{a}_m" for a in result.axes] + ["joint", "group", "kind", "load_N",
                                                 "stiffness_N_per_m",
                                                 "lateral_stiffness_N_per_m"]
     rows = []
     for p in range(len(result.poses)):
         for j, name in enumerate(result.joint_names):
+            load = result.load_N[p, j]
             rows.append([f"{v:.9g}" for v in result.poses[p]] +
                         [name, result.joint_groups[j], result.joint_kinds[j],
-                         f"{result.load_N[p, j]:.9g}", f"{result.stiffness_N_per_m[p, j]:.9g}",
+                         "" if math.isnan(load) else f"{load:.9g}",
+                         f"{result.stiffness_N_per_m[p, j]:.9g}",
                          f"{result.lateral_stiffness_N_per_m[p, j]:.9g}"])
     return _csv(header, rows)
+
+
+def sweep_files(result: SweepResult) -> dict[str, bytes]:
+    """Every file of a sweep by name: ``frequencies.csv``, ``mode_labels.csv``,
+    ``joints.csv``, ``sweep.json``, ``frequencies_ideal.csv`` (with ``compare_ideal``), and
+    each figure of :func:`machdyn.report.sweep_plots.sweep_figures` as ``<name>.png``.
+
+    Everything is rendered in memory, so that a caller can write all of it or nothing."""
+    from ..report.sweep_plots import png_bytes, sweep_figures
+
+    files = {
+        "frequencies.csv": frequencies_csv(result).encode(),
+        "mode_labels.csv": labels_csv(result).encode(),
+        "joints.csv": joints_csv(result).encode(),
+        "sweep.json": json.dumps(sweep_json(result), indent=1).encode(),
+    }
+    if result.frequency_ideal_hz is not None:
+        files["frequencies_ideal.csv"] = frequencies_csv(result, ideal=True).encode()
+    for name, fig in sweep_figures(result).items():
+        files[name if name.endswith(".png") else f"{name}.png"] = png_bytes(fig)
+    return files
