@@ -203,9 +203,13 @@ class BeamPart:
         lam6[:3, :3] = lam6[3:, 3:] = self.frame
         rigid = offset_transform(point - axis_point) @ lam6.T
         if slot is None:
+            t = s / self.element_length
+            k = round(t)
+            if abs(t - k) <= NODE_TOLERANCE * max(1.0, abs(t)):  # on a node: that node
+                dofs = np.arange(self.start + 6 * k, self.start + 6 * k + 6)
+                return dofs, rigid @ self.transform[:6, :6]
             e = self.element_of(s)
-            xi = s / self.element_length - e
-            n = self.section.shape(self.element_length, xi)
+            n = self.section.shape(self.element_length, t - e)
             return self.element_dofs(e), rigid @ n @ self.transform
         for e, (ks, blk) in interior.items():
             if slot in ks:

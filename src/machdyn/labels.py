@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from .bodies import BeamPart
@@ -20,30 +22,45 @@ def direction_name(v: np.ndarray) -> str:
     return "[" + ", ".join(f"{x:.2f}" for x in v) + "]"
 
 
-def _rigid_fit(structure: Structure, name: str, phi_b: np.ndarray, m_bb: np.ndarray):
-    """Mass-weighted rigid motion (6,) of body ``name`` about its centre and its 6x6 mass
-    (a point mass has no rotary inertia: its rotation is then zero)."""
-    r = structure.rigid_motion(name)
-    m6 = r.T @ m_bb @ r
-    q = np.linalg.lstsq(m6, r.T @ (m_bb @ phi_b), rcond=1e-12)[0]
-    return q, m6, r
+@dataclass(frozen=True)
+class BodyBlocks:
+    """A body's own mass and stiffness blocks and its rigid-motion fit (pose-independent,
+    built once by :func:`body_blocks` for labelling many modes)."""
+
+    name: str
+    start: int
+    stop: int
+    M: np.ndarray
+    K: np.ndarray
+    R: np.ndarray
+    m6: np.ndarray
+    fit: np.ndarray  # (6, n_body_dof): mass-weighted rigid motion of a body vector
+
+
+def _dense(a) -> np.ndarray:
+    return a.toarray() if hasattr(a, "toarray") else np.asarray(a)
+
+
+def body_blocks(structure: Structure) -> dict[str, BodyBlocks]:
+    out = {}
+    for name, b in structure.parts.items():
+        s = slice(b.start, b.stop)
+        m = _dense(structure.M[s, s])
+        r = b.rigid_basis()
+        m6 = r.T @ m @ r
+        # a point mass has no rotary inertia: its rotation is then zero
+        fit = np.linalg.pinv(m6, rcond=1e-12) @ (r.T @ m)
+        out[name] = BodyBlocks(name, b.start, b.stop, m, _dense(structure.K[s, s]), r, m6,
+                               fit)
+    return out
 
 
 def body_energies(structure: Structure, phi: np.ndarray) -> dict[str, float]:
     """Kinetic-energy share (0..1) of every body in a mode ``phi`` (full DOF vector)."""
-    m = structure.M
-    e = {}
-    for name, b in structure.bodies.items():
-        s = slice(b.start, b.stop)
-        pb = phi[s]
-        e[name] = float(pb @ (m[s, s] @ pb))
+    blocks = structure.body_blocks
+    e = {n: float(phi[b.start:b.stop] @ b.M @ phi[b.start:b.stop]) for n, b in blocks.items()}
     total = sum(e.values()) or 1.0
     return {k: v / total for k, v in e.items()}
-
-
-def _block(a, s: slice) -> np.ndarray:
-    blk = a[s, s]
-    return blk.toarray() if hasattr(blk, "toarray") else blk
 
 
 def dominant_motion(structure: Structure, name: str, phi_b: np.ndarray,
@@ -54,17 +71,17 @@ def dominant_motion(structure: Structure, name: str, phi_b: np.ndarray,
     half of ``strain_energy`` (the mode's total, ``omega^2`` for a mass-normalised mode).
     """
     b = structure.bodies[name]
-    s = slice(b.start, b.stop)
-    m_bb = _block(structure.M, s)
-    q, m6, r = _rigid_fit(structure, name, phi_b, m_bb)
+    blk = structure.body_blocks[name]
+    q = blk.fit @ phi_b
     deforming = False
     if isinstance(b, BeamPart) and strain_energy > 0:
-        deforming = float(phi_b @ _block(structure.K, s) @ phi_b) > 0.5 * strain_energy
+        deforming = float(phi_b @ blk.K @ phi_b) > 0.5 * strain_energy
     if not deforming:
-        parts = q**2 * np.diag(m6)
+        parts = q**2 * np.diag(blk.m6)
         k = int(np.argmax(parts))
         return f"translation {'XYZ'[k]}" if k < 3 else _ROT[k - 3]
-    res = (phi_b - r @ q).reshape(-1, 6)
+    n_node = 6 * len(b.nodes)  # the bubbles are internal to elements: nodes only
+    res = (phi_b - blk.R @ q)[:n_node].reshape(-1, 6)
     lam = b.frame
     u_loc = res[:, :3] @ lam.T  # local u, v, w
     t_loc = res[:, 3:] @ lam.T

@@ -212,12 +212,15 @@ def relative(a: Attachment, b: Attachment, frame: np.ndarray) -> tuple[np.ndarra
     """DOF and (6, k) operator of the motion of ``b`` relative to ``a`` in ``frame``."""
     dofs = np.concatenate([a.dofs, b.dofs])
     g = np.hstack([-a.G, b.G])
-    uniq, inv = np.unique(dofs, return_inverse=True)
-    gu = np.zeros((6, len(uniq)))
-    np.add.at(gu.T, inv, g.T)
-    lam6 = np.zeros((6, 6))
-    lam6[:3, :3] = lam6[3:, 3:] = frame
-    return uniq, lam6 @ gu
+    if a.body == b.body:  # pragma: no cover - joints join two bodies; kept for safety
+        uniq, inv = np.unique(dofs, return_inverse=True)
+        gu = np.zeros((6, len(uniq)))
+        np.add.at(gu.T, inv, g.T)
+        dofs, g = uniq, gu
+    out = np.empty((6, g.shape[1]))
+    out[:3] = frame @ g[:3]
+    out[3:] = frame @ g[3:]
+    return dofs, out
 
 
 def rigid_joint(structure: Structure, j: FixedJoint, off: dict,

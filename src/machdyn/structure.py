@@ -131,6 +131,8 @@ class Structure:
     static_couplings: dict = field(default_factory=dict, repr=False)
     #: every joint's frame (rows e1, e2, e3)
     frames: dict = field(default_factory=dict, repr=False)
+    #: each body's own blocks and rigid fit, for words about motions (labels.BodyBlocks)
+    body_blocks: dict = field(default_factory=dict, repr=False)
 
     @property
     def bodies(self) -> dict[str, Part]:
@@ -198,6 +200,9 @@ def prepare(model: Model, dense: bool | None = None) -> Structure:
 
     structure = Structure(model, parts, n_dof, mm, kk, slot_of, chains, dense,
                           frames=joint_frames(model))
+    from .labels import body_blocks
+
+    structure = dataclasses.replace(structure, body_blocks=body_blocks(structure))
     structure = _with_mechanism_data(structure)
     structure = _with_static_couplings(structure)
     return _with_static_constraints(structure)
@@ -258,16 +263,15 @@ def _with_mechanism_data(structure: Structure) -> Structure:
 
 def _with_static_constraints(structure: Structure) -> Structure:
     """Eliminate once the rigid joints whose two bodies no axis moves relative to each other
-    (and whose beams carry no moving attachment, which could change their bubbles)."""
+    and whose points no moving attachment's bubbles can reach (see :func:`static_side`)."""
     from .placement import body_offsets, check_pose, interior_at, rigid_joint
     from .system import clusters, eliminate
 
     model = structure.model
-    moving_beams = {n for n, p in structure.parts.items() if isinstance(p, BeamPart)
-                    and any(s.mover != n for s in p.slots)}
     fixed = [j for j in model.joints if isinstance(j, FixedJoint)
              and structure.chains[j.body_a] == structure.chains[j.body_b]
-             and not {j.body_a, j.body_b} & moving_beams]
+             and static_side(structure, ("joint", j.name, "", "a"), j.body_a, j.body_b)
+             and static_side(structure, ("joint", j.name, "", "b"), j.body_b, j.body_b)]
     if not fixed:
         return structure
     off = body_offsets(model, check_pose(model, {}))

@@ -43,6 +43,8 @@ class System:
     tangents: tuple[np.ndarray, ...]
     #: the DOF kept by the rigid-joint elimination: ``q_r = q[kept]`` (None: all)
     kept: np.ndarray | None = None
+    #: the free motions at these tangents when already known (see mechanism.free_motions)
+    free: object = None
 
     @property
     def dense(self) -> bool:
@@ -97,11 +99,15 @@ def joint_triplets(conns, tangents):
 
 def add_triplets(base, rows, cols, vals):
     """``base`` plus the triplets (a new matrix, dense or CSR like ``base``)."""
-    if not len(vals):
-        return base.copy()
-    n = base.shape[0]
-    extra = to_matrix(rows, cols, vals, n, not sp.issparse(base))
-    return base + extra if not sp.issparse(base) else (base + extra).tocsr()
+    if sp.issparse(base):
+        if not len(vals):
+            return base.copy()
+        n = base.shape[0]
+        return (base + to_matrix(rows, cols, vals, n, False)).tocsr()
+    out = base.copy()
+    if len(vals):
+        np.add.at(out.reshape(-1), np.asarray(rows) * base.shape[0] + np.asarray(cols), vals)
+    return out
 
 
 def add_joints(k_base, conns, tangents):
@@ -146,7 +152,10 @@ def eliminate(cons: list[Constraint], structure: Structure) -> Elimination:
         rows.append(r)
     cmat = np.vstack(rows)
     norms = np.linalg.norm(cmat, axis=0)
-    scaled = cmat / np.where(norms > 0, norms, 1.0)
+    # a column is a candidate slave only if it is not round-off of a shape function that
+    # vanishes there (weights are geometric: O(1) for a point's own node)
+    usable = norms > RANK_TOLERANCE * norms.max(initial=0.0)
+    scaled = np.where(usable, cmat / np.where(norms > 0, norms, 1.0), 0.0)
     sv = la.svdvals(scaled)
     rank = int(np.sum(sv > RANK_TOLERANCE * sv[0])) if sv.size and sv[0] > 0 else 0
     chosen: list[int] = []

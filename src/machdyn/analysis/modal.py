@@ -140,21 +140,22 @@ def conditioning_warnings(system: System) -> tuple[str, ...]:
 
 
 def modal(system: System, n: int = 10, label: bool = True,
-          free: FreeMotions | None = None) -> ModalResult:
+          free: FreeMotions | None = None, check: bool | None = None) -> ModalResult:
     """The first ``n`` undamped modes of ``system``: its free motions (rigid-body modes or
     mechanisms, frequency 0, described by body and direction in ``mechanisms``) and then
     the lowest elastic modes.
 
     Free motions are not an error here (a free–free structure is valid). ``label=False``
     leaves ``labels`` empty (sweeps label only the modes they report). ``free`` may pass
-    the free motions when already known.
+    the free motions when already known. ``check`` runs :func:`conditioning_warnings`
+    (by default when labelling).
     """
     if n < 1:
         raise MachdynError(f"the number of modes must be >= 1, got {n}")
     mr, kr = system.reduced()
     if kr.shape[0] == 0:
         raise MachdynError("the model has no degrees of freedom (only ground?)")
-    free = free_motions(system) if free is None else free
+    free = free or system.free or free_motions(system)
     rigid_r = system.coordinates(free.basis)
     kr = _hold(kr, system.coordinates(free.massless))
     n_rigid = min(free.count, n)
@@ -169,5 +170,6 @@ def modal(system: System, n: int = 10, label: bool = True,
     labels = tuple("rigid-body motion" if r else label_mode(st, shapes[:, i], lam[i])
                    for i, r in enumerate(rigid)) if label else ()
     freq = np.sqrt(np.clip(lam, 0.0, None)) / (2 * np.pi)
+    warnings = conditioning_warnings(system) if (label if check is None else check) else ()
     return ModalResult(system.placement.pose, freq, shapes, labels, rigid, free.sentences,
-                       system.n_dof, solver, conditioning_warnings(system))
+                       system.n_dof, solver, warnings)

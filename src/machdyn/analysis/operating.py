@@ -85,6 +85,8 @@ class OperatingPoint:
     #: (bodies, bubbles, constraint map), and the indices of the load-dependent joints
     base: object = field(default=None, repr=False, compare=False)
     nonlinear: tuple[int, ...] = field(default=(), repr=False, compare=False)
+    #: the free motions found before iterating (without inertia only: else it raised)
+    free: object = field(default=None, repr=False, compare=False)
 
     @property
     def tangents(self) -> tuple[np.ndarray, ...]:
@@ -161,8 +163,8 @@ def operating_point(structure: Structure, placement: Placement, gravity=None,
     # the linear joints once; per Newton step only the load-dependent ones
     base = assemble(structure, placement, tuple(
         k if lin else np.zeros((6, 6)) for k, lin in zip(tangent0, linear)))
-    raise_if_mechanism(base, [k if lin else c.law.reference_stiffness()
-                              for c, k, lin in zip(conns, tangent0, linear)])
+    checked = raise_if_mechanism(base, [k if lin else c.law.reference_stiffness()
+                                        for c, k, lin in zip(conns, tangent0, linear)])
     f = external_load(structure, placement, gravity, loads, base.M)
     k_lin = base.K
     fr = base.restrict(f)
@@ -217,7 +219,7 @@ def operating_point(structure: Structure, placement: Placement, gravity=None,
             fj = kj @ d
         joints.append(JointState(c.name, c.joint, c.kind, d, fj, kj, c.sense))
     return OperatingPoint(placement.pose, u, f, tuple(joints), it, norm / scale,
-                          _rating_warnings(conns, joints), base, tuple(nl))
+                          _rating_warnings(conns, joints), base, tuple(nl), checked)
 
 
 def _rating_warnings(conns, joints) -> tuple[str, ...]:
@@ -256,7 +258,24 @@ def linearised(structure: Structure, placement: Placement,
     base = op.base
     k = add_joints(base.K, [conns[i] for i in op.nonlinear],
                    [op.joints[i].stiffness for i in op.nonlinear])
-    return System(structure, placement, base.M, k, base.T, op.tangents, base.kept), op
+    return System(structure, placement, base.M, k, base.T, op.tangents, base.kept,
+                  _known_free(structure, conns, op)), op
+
+
+def _known_free(structure: Structure, conns, op: OperatingPoint):
+    """No free motions, when that follows from the operating point's own check: it found
+    none with every load-dependent joint holding what its reference holds, and each such
+    joint still holds as many motions at its tangent (a tangent never holds a motion its
+    reference does not: its balls are a subset of the reference's). Else None (unknown)."""
+    from ..mechanism import FreeMotions, held_rows
+
+    ell = structure.length_scale
+    for i in op.nonlinear:
+        c = conns[i]
+        held = held_rows(op.joints[i].stiffness, c.law.reference_stiffness(), ell)
+        if held.shape[0] != structure.held[c.joint].shape[0]:
+            return None
+    return FreeMotions(np.zeros((structure.n_dof, 0)), op.free.massless, ())
 
 
 def system_at(structure: Structure, placement: Placement,

@@ -86,13 +86,15 @@ class Factorised:
         return x
 
 
-def raise_if_mechanism(system: System, tangents=None) -> None:
-    """MechanismError naming every free motion with mass, if there is one."""
+def raise_if_mechanism(system: System, tangents=None):
+    """MechanismError naming every free motion with mass, if there is one; else the free
+    motions found (those without inertia only)."""
     from ..mechanism import free_motions
 
     fm = free_motions(system, tangents)
     if fm.count:
         raise MechanismError(list(fm.sentences), "static solution")
+    return fm
 
 
 @dataclass(frozen=True)

@@ -201,33 +201,69 @@ class InteriorBlocks:
     M_bb: np.ndarray
 
 
-def _compliance(sec: Section, a: float, b: float) -> np.ndarray:
+class _Element:
+    """What one call of :func:`interior_blocks` needs of a section, each length computed
+    once: shape polynomials and sub-element matrices."""
+
+    def __init__(self, sec: Section):
+        self.sec = sec
+        self._coef: dict[float, np.ndarray] = {}
+        self._k: dict[float, np.ndarray] = {}
+
+    def coef(self, length: float) -> np.ndarray:
+        c = self._coef.get(length)
+        if c is None:
+            c = self._coef[length] = self.sec.shape_coefficients(length)
+        return c
+
+    def stiffness(self, length: float) -> np.ndarray:
+        k = self._k.get(length)
+        if k is None:
+            k = self._k[length] = self.sec.stiffness(length)
+        return k
+
+    def shape(self, length: float, xi: np.ndarray) -> np.ndarray:
+        powers = np.clip(xi, 0.0, 1.0)[:, None] ** _POWERS
+        return (powers @ self.coef(length)).reshape(xi.size, 6, 12)
+
+
+_POWERS = np.arange(4.0)[None, :]
+
+
+def _compliance(el: _Element, a: float, b: float) -> np.ndarray:
     """Clamped–clamped compliance (6, 6, local) of an element at a point a from its start
     and b from its end: ``G = F_a (F_a + F_b)^-1 F_b``, with ``F`` the cantilever tip
     compliances of the two parts (no large stiffness is ever formed)."""
-    fa = np.linalg.inv(sec.stiffness(a)[6:, 6:])   # left part clamped at x = 0, tip at p
-    fb = np.linalg.inv(sec.stiffness(b)[:6, :6])   # right part clamped at x = h, tip at p
+    fa = np.linalg.inv(el.stiffness(a)[6:, 6:])   # left part clamped at x = 0, tip at p
+    fb = np.linalg.inv(el.stiffness(b)[:6, :6])   # right part clamped at x = h, tip at p
     g = fa @ np.linalg.solve(fa + fb, fb)
     return 0.5 * (g + g.T)
 
 
 def _scaling(g: np.ndarray) -> np.ndarray:
-    """Lower Cholesky factor of the block-diagonal compliance, block by block."""
+    """Lower Cholesky factor of the block-diagonal compliance, block by block (closed form
+    for the 1x1 and 2x2 blocks)."""
     s = np.zeros((6, 6))
-    for idx in ((_AXIAL,), (_TORSION,), _XY, _XZ):
-        ix = np.ix_(idx, idx)
-        s[ix] = np.linalg.cholesky(g[ix])
+    s[_AXIAL, _AXIAL] = np.sqrt(g[_AXIAL, _AXIAL])
+    s[_TORSION, _TORSION] = np.sqrt(g[_TORSION, _TORSION])
+    for i, j in (_XY, _XZ):
+        l11 = np.sqrt(g[i, i])
+        l21 = g[j, i] / l11
+        s[i, i], s[j, i] = l11, l21
+        s[j, j] = np.sqrt(max(g[j, j] - l21 * l21, 0.0))
     return s
 
 
-def _bubble_at(sec: Section, h: float, p: float, x: np.ndarray) -> np.ndarray:
+def _bubble_at(el: _Element, h: float, p: float, x: np.ndarray) -> np.ndarray:
     """Unscaled bubble of a node at ``p``, evaluated at the points ``x``: (len(x), 6, 6)."""
-    out = np.zeros((len(x), 6, 6))
+    out = np.empty((len(x), 6, 6))
     left = x <= p
-    if left.any():
-        out[left] = sec.shape(p, np.clip(x[left] / p, 0.0, 1.0))[..., 6:]
-    if (~left).any():
-        out[~left] = sec.shape(h - p, np.clip((x[~left] - p) / (h - p), 0.0, 1.0))[..., :6]
+    if left.all():
+        return el.shape(p, x / p)[..., 6:]
+    if not left.any():
+        return el.shape(h - p, (x - p) / (h - p))[..., :6]
+    out[left] = el.shape(p, x[left] / p)[..., 6:]
+    out[~left] = el.shape(h - p, (x[~left] - p) / (h - p))[..., :6]
     return out
 
 
@@ -254,38 +290,40 @@ def interior_blocks(sec: Section, h: float, points) -> InteriorBlocks:
         if NODE_TOLERANCE * h < p[i] < h - NODE_TOLERANCE * h and not any(
                 abs(p[i] - p[j]) <= MERGE_TOLERANCE * h for j in act):
             act.append(int(i))
-    scale = {i: _scaling(_compliance(sec, p[i], h - p[i])) for i in act}
-
-    def values(x: np.ndarray) -> np.ndarray:
-        """(len(x), 6, 12 + 6m): every basis function's local motion at ``x``."""
-        v = np.zeros((x.size, 6, 12 + 6 * m))
-        v[:, :, :12] = sec.shape(h, np.clip(x / h, 0.0, 1.0)).reshape(x.size, 6, 12)
-        for i in act:
-            v[:, :, 12 + 6 * i: 18 + 6 * i] = _bubble_at(sec, h, p[i], x) @ scale[i]
-        return v
-
-    field = values(p)
+    el = _Element(sec)
+    scale = {i: _scaling(_compliance(el, p[i], h - p[i])) for i in act}
+    rest = [i for i in range(m) if i not in act]
+    # every basis function's local motion at the split nodes and at the other points
+    nodes = np.concatenate([[0.0], p[act], [h]])  # act is in ascending order
+    x = np.concatenate([nodes, p[rest]])
+    v = np.zeros((x.size, 6, 12 + 6 * m))
+    v[:, :, :12] = el.shape(h, x / h)
+    for i in act:
+        v[:, :, 12 + 6 * i: 18 + 6 * i] = _bubble_at(el, h, p[i], x) @ scale[i]
+    field = np.empty((m, 6, 12 + 6 * m))
+    field[act] = v[1:1 + len(act)]
+    field[rest] = v[nodes.size:]
     if not act:
         return InteriorBlocks(field, k_bb, m_eb, m_bb)
-    nodes = np.concatenate([[0.0], p[act], [h]])  # act is in ascending order
-    flat = values(nodes).reshape(6 * nodes.size, -1)
+    flat = v[:nodes.size].reshape(6 * nodes.size, -1)
     kk = np.zeros((6 * nodes.size, 6 * nodes.size))
     mm = np.zeros_like(kk)
     for k in range(nodes.size - 1):
         length = nodes[k + 1] - nodes[k]
         sl = slice(6 * k, 6 * k + 12)
-        kk[sl, sl] += sec.stiffness(length)
+        kk[sl, sl] += el.stiffness(length)
         mm[sl, sl] += sec.mass(length)
     cols = np.concatenate([np.arange(12 + 6 * i, 18 + 6 * i) for i in act])
     sub = flat[:, cols]
     # the cubic-bubble stiffness coupling is zero exactly (energy orthogonality) and each
     # bubble's own stiffness the identity (by its scaling); only cross terms are computed
-    kc = sub.T @ kk @ sub
-    mc = flat.T @ mm @ sub
     bc = cols - 12
-    k_bb[np.ix_(bc, bc)] = 0.5 * (kc + kc.T)
-    for i in act:
-        k_bb[6 * i: 6 * i + 6, 6 * i: 6 * i + 6] = np.eye(6)
+    if len(act) > 1:
+        kc = sub.T @ kk @ sub
+        k_bb[np.ix_(bc, bc)] = 0.5 * (kc + kc.T)
+        for i in act:
+            k_bb[6 * i: 6 * i + 6, 6 * i: 6 * i + 6] = np.eye(6)
+    mc = flat.T @ mm @ sub
     m_eb[:, bc] = mc[:12]
     m_bb[np.ix_(bc, bc)] = 0.5 * (mc[cols] + mc[cols].T)
     return InteriorBlocks(field, k_bb, m_eb, m_bb)
