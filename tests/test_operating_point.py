@@ -209,3 +209,19 @@ def test_spring_law_roundtrip():
 def test_ballscrew_class_is_what_the_loader_builds(gantry):
     screw = next(j for j in gantry.joints if j.name == "x_screw").law
     assert isinstance(screw, BallScrew)
+
+
+def test_carriage_beyond_its_dynamic_load_rating_is_warned(gantry):
+    """Table 2's carriages have C = 95 kN: 200 kN down at the TCP overloads the two on the
+    headstock's side, by the statics of the whole machine; without it nothing is warned."""
+    from machdyn.analysis.sweep import grid, sweep
+
+    st = machdyn.prepare(gantry)
+    pl = machdyn.place(st, {"X": -0.4})
+    assert operating_point(st, pl).warnings == ()
+    op = operating_point(st, pl, loads={"tcp": [0, 0, -2e5]})
+    over = [j.name for j in op.joints if j.kind == "carriage" and j.load_N > 95e3]
+    assert over and len(op.warnings) == len(over)
+    assert all("dynamic load rating C = 95000 N" in w for w in op.warnings)
+    res = sweep(gantry, grid({"X": [-0.4, 0.4]}), n=2, loads={"tcp": [0, 0, -2e5]})
+    assert any("y_carriage_1" in w and "of 2 poses" in w for w in res.warnings)

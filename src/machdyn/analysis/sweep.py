@@ -487,6 +487,27 @@ def _refine(results: list[PoseResult], structure: Structure, axes: tuple[str, ..
     return order, macs, tuple(warnings), added
 
 
+def rating_warnings(model: Model, joints, load: np.ndarray, poses: np.ndarray,
+                    axes: tuple[str, ...]) -> tuple[str, ...]:
+    """One warning per carriage loaded beyond its law's dynamic load rating at some pose:
+    how often, and the largest load with its pose (``load[pose, joint]``, N)."""
+    ratings = {j.name: getattr(j.law, "dynamic_load_rating", None) for j in model.joints
+               if hasattr(j, "carriages")}
+    out = []
+    for k, j in enumerate(joints):
+        c = ratings.get(j.joint)
+        if not c or j.kind != "carriage":
+            continue
+        over = np.abs(load[:, k]) > c
+        if over.any():
+            p = int(np.nanargmax(np.abs(load[:, k])))
+            where = ", ".join(f"{a} = {v:g} m" for a, v in zip(axes, poses[p])) or "the pose"
+            out.append(f"carriage {j.name!r} of {j.joint!r} is loaded beyond its dynamic load "
+                       f"rating C = {c:.0f} N at {int(over.sum())} of {len(load)} poses "
+                       f"(largest {load[p, k]:.0f} N at {where})")
+    return tuple(out)
+
+
 def collect(axes: tuple[str, ...], structure: Structure, results: list[PoseResult],
             order: np.ndarray, macs: np.ndarray, n: int, stiffness: Stiffness,
             warnings: tuple[str, ...] = (), refined_poses: int = 0,
@@ -508,12 +529,14 @@ def collect(axes: tuple[str, ...], structure: Structure, results: list[PoseResul
         mac_ideal = np.array([r.ideal_mac[o] for r, o in zip(results, order)])
     j0 = results[0].joints
     fixed = {k: v for k, v in results[0].pose.items() if k not in axes}
+    load = np.array([[j.load_N for j in r.joints] for r in results])
+    warnings = tuple(warnings) + rating_warnings(structure.model, j0, load, poses, axes)
     return SweepResult(
         axes=axes, poses=poses, stiffness=stiffness, fixed=fixed, frequency_hz=freq, labels=labels,
         mode_index=order, mac=macs,
         joint_names=tuple(j.name for j in j0), joint_groups=tuple(j.joint for j in j0),
         joint_kinds=tuple(j.kind for j in j0),
-        load_N=np.array([[j.load_N for j in r.joints] for r in results]),
+        load_N=load,
         stiffness_N_per_m=np.array([[j.stiffness_N_per_m for j in r.joints] for r in results]),
         lateral_stiffness_N_per_m=np.array([[j.lateral_stiffness_N_per_m for j in r.joints]
                                             for r in results]),

@@ -23,6 +23,7 @@ See docs/joint-laws.md for the equations, the preload convention and numbers.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from enum import Enum
@@ -309,6 +310,8 @@ class HertzCarriage:
     preload_convention: PreloadConvention = PreloadConvention.OPPOSED_ROWS
     rows: RowGeometry = field(default_factory=RowGeometry)
     arrangement: Arrangement = Arrangement.FACE_TO_FACE
+    #: the catalogue's dynamic load rating C (N) where known: loads beyond it are warned of
+    dynamic_load_rating: float | None = None
     _G: np.ndarray = field(init=False, repr=False, compare=False)
     _row: np.ndarray = field(init=False, repr=False, compare=False)
     _a0: float = field(init=False, repr=False, compare=False)
@@ -428,10 +431,13 @@ class HertzCarriage:
                                         E_race=E, nu_race=nu, solution=solution)
         rail_groove = point_contact(ball_diameter, rail_conformity or conformity, E_ball=E,
                                     nu_ball=nu, E_race=E, nu_race=nu, solution=solution)
-        return cls.from_kh(ball_kh(carriage_groove, rail_groove), n_balls,
-                           contact_angle_deg=contact_angle_deg, preload=preload or 0.0,
-                           preload_convention=preload_convention, rows=rows,
-                           arrangement=arrangement)
+        law = cls.from_kh(ball_kh(carriage_groove, rail_groove), n_balls,
+                          contact_angle_deg=contact_angle_deg, preload=preload or 0.0,
+                          preload_convention=preload_convention, rows=rows,
+                          arrangement=arrangement)
+        if dynamic_load_rating is None:
+            return law
+        return dataclasses.replace(law, dynamic_load_rating=float(dynamic_load_rating))
 
     # ------------------------------------------------------------------ properties
     @property
