@@ -220,7 +220,8 @@ def test_carriage_beyond_its_dynamic_load_rating_is_warned(gantry):
     pl = machdyn.place(st, {"X": -0.4})
     assert operating_point(st, pl).warnings == ()
     op = operating_point(st, pl, loads={"tcp": [0, 0, -2e5]})
-    over = [j.name for j in op.joints if j.kind == "carriage" and j.load_N > 95e3]
+    # the X and Z guides have constant laws without a rating: only the Y carriages count
+    over = [j.name for j in op.joints if j.joint == "y_guides" and j.load_N > 95e3]
     assert over and len(op.warnings) == len(over)
     assert all("dynamic load rating C = 95000 N" in w for w in op.warnings)
     res = sweep(gantry, grid({"X": [-0.4, 0.4]}), n=2, loads={"tcp": [0, 0, -2e5]})
