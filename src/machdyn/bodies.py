@@ -72,12 +72,22 @@ class RigidPart:
     def rigid_basis(self) -> np.ndarray:
         return np.eye(6)
 
-    def attach(self, point: np.ndarray, offset: np.ndarray, interior, what: str):
+    slots = ()
+
+    def attach(self, point: np.ndarray, offset: np.ndarray, interior, what: str,
+               slot: int | None = None):
         return self.dofs, offset_transform(point - (self.centre + offset))
+
+    def interior_at(self, offsets: dict):
+        """No pose-dependent parts: ``({}, empty triplets)``."""
+        return {}, _NO_TRIPLETS
 
     def massless_rotation(self) -> bool:
         """A point mass: its rotations carry no inertia."""
         return not np.any(self.inertia)
+
+
+_NO_TRIPLETS = (np.zeros(0, dtype=int), np.zeros(0, dtype=int), np.zeros(0), np.zeros(0))
 
 
 @dataclass(frozen=True, eq=False)
@@ -192,6 +202,26 @@ class BeamPart:
             local = np.asarray([positions[k] for k in ks]) - e * self.element_length
             out[e] = (ks, interior_blocks(self.section, self.element_length, local))
         return out
+
+    def interior_at(self, offsets: dict):
+        """The bubble blocks of the slots at the body offsets ``offsets`` (m) of a pose, by
+        element, and their triplets ``(rows, cols, k, m)`` to add to K and M."""
+        if not self.slots:
+            return {}, _NO_TRIPLETS
+        ex = self.frame[0]
+        pos = np.array([s.s0 + float((offsets[s.mover] - offsets[self.name]) @ ex)
+                        for s in self.slots])
+        per_element = self.interior_blocks(np.clip(pos, 0.0, self.length))
+        rows, cols, kv, mv = [], [], [], []
+        for e, (ks, blk) in per_element.items():
+            sd = np.concatenate([self.slots[k].dofs for k in ks])
+            ed = self.element_dofs(e)
+            meb = self.transform.T @ blk.M_eb
+            for r, c, k, m in ((ed, sd, None, meb), (sd, ed, None, meb.T),
+                               (sd, sd, blk.K_bb - np.eye(sd.size), blk.M_bb)):
+                rows.append(np.repeat(r, c.size)), cols.append(np.tile(c, r.size))
+                kv.append(np.zeros(m.size) if k is None else k.ravel()), mv.append(m.ravel())
+        return per_element, tuple(np.concatenate(x) for x in (rows, cols, kv, mv))
 
     def attach(self, point: np.ndarray, offset: np.ndarray, interior, what: str,
                slot: int | None = None):

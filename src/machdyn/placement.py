@@ -17,7 +17,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .bodies import BeamPart
 from .errors import PoseError
 from .joints.linear import ScrewAt
 from .model.core import (
@@ -164,30 +163,18 @@ def screw_frame(direction) -> np.ndarray:
 
 
 def _interior(structure: Structure, off: dict) -> tuple[dict, tuple]:
-    """Bubble blocks of every beam at this pose, and their triplets ``(rows, cols, k, m)``."""
+    """Pose-dependent blocks of every body (the bubbles of beams) at this pose, and their
+    triplets ``(rows, cols, k, m)``."""
     blocks: dict[str, dict] = {}
-    rows, cols, kv, mv = [], [], [], []
+    parts = []
     for name, part in structure.parts.items():
-        if not isinstance(part, BeamPart) or not part.slots:
-            continue
-        ex = part.frame[0]
-        pos = np.array([s.s0 + float((off[s.mover] - off[name]) @ ex) for s in part.slots])
-        pos = np.clip(pos, 0.0, part.length)
-        per_element = part.interior_blocks(pos)
-        blocks[name] = per_element
-        t12 = part.transform
-        for e, (ks, blk) in per_element.items():
-            sd = np.concatenate([part.slots[k].dofs for k in ks])
-            ed = part.element_dofs(e)
-            meb = t12.T @ blk.M_eb
-            for r, c, k, m in ((ed, sd, None, meb), (sd, ed, None, meb.T),
-                               (sd, sd, blk.K_bb - np.eye(sd.size), blk.M_bb)):
-                rows.append(np.repeat(r, c.size)), cols.append(np.tile(c, r.size))
-                kv.append(np.zeros(m.size) if k is None else k.ravel()), mv.append(m.ravel())
-    if not rows:
+        if part.slots:
+            blocks[name], trip = part.interior_at(off)
+            parts.append(trip)
+    if not parts:
         empty = np.zeros(0, dtype=int)
         return blocks, (empty, empty, np.zeros(0), np.zeros(0))
-    return blocks, tuple(np.concatenate(x) for x in (rows, cols, kv, mv))
+    return blocks, tuple(np.concatenate(x) for x in zip(*parts))
 
 
 def attach(structure: Structure, body: str, point: np.ndarray, offset: np.ndarray,
@@ -200,11 +187,8 @@ def attach(structure: Structure, body: str, point: np.ndarray, offset: np.ndarra
     part = structure.parts.get(body)
     if body == GROUND or part is None:
         return Attachment(body, np.zeros(0, dtype=int), np.zeros((6, 0)), point)
-    if isinstance(part, BeamPart):
-        slot = structure.slot_of.get(key, (None, None))[1]
-        dofs, g = part.attach(point, offset, (interior or {}).get(body, {}), what, slot)
-    else:
-        dofs, g = part.attach(point, offset, None, what)
+    slot = structure.slot_of.get(key, (None, None))[1]
+    dofs, g = part.attach(point, offset, (interior or {}).get(body, {}), what, slot)
     return Attachment(body, dofs, g, point)
 
 
