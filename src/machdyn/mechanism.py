@@ -21,8 +21,6 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as la
 
-from .bodies import RigidPart
-
 #: A joint holds a direction whose stiffness exceeds this fraction of its own largest.
 JOINT_RANK = 1e-13
 #: Singular values of the (row-normalised) constraint matrix below this are free motions.
@@ -116,8 +114,7 @@ def free_motions(system, tangents=None) -> FreeMotions:
     # coordinates without inertia: the rotations of point masses
     massless_cols = np.zeros(ncol, dtype=bool)
     for i, n in enumerate(names):
-        p = st.parts[n]
-        if isinstance(p, RigidPart) and p.massless_rotation():
+        if st.parts[n].massless_rotation():
             massless_cols[6 * i + 3:6 * i + 6] = True
     massless = empty
     if massless_cols.any():
