@@ -69,3 +69,32 @@ def test_readme_output_is_what_the_command_prints(argv, expected, capsys, monkey
             shown = "\n".join(printed)
             pytest.fail(f"README.md shows a line that `machdyn {' '.join(argv)}` does not print "
                         f"(or not in this order):\n{line}\nIt prints:\n{shown}")
+
+
+def test_readme_python_example_runs(capsys):
+    """The README's Python block runs as shown, and computes the operating point once."""
+    text = README.read_text(encoding="utf-8")
+    blocks = re.findall(r"^```python[ \t]*\n(.*?)^```", text, flags=re.M | re.S)
+    assert blocks, "README.md has no python block"
+    import machdyn.analysis.operating as operating
+
+    calls = []
+    original = operating.operating_point
+
+    def counting(*args, **kwargs):
+        calls.append(1)
+        return original(*args, **kwargs)
+
+    code = blocks[0]
+    single, rest = code.split("result = ", 1)  # one pose first, then the sweep
+    namespace: dict = {}
+    operating.operating_point = counting
+    try:
+        exec(compile(single, "README.md", "exec"), namespace)  # noqa: S102
+    finally:
+        operating.operating_point = original
+    assert len(calls) == 1
+    exec(compile("result = " + rest, "README.md", "exec"), namespace)  # noqa: S102
+    assert namespace["modes"].frequency_hz[0] > 40
+    assert namespace["result"].frequency_hz.shape[0] == 3
+    assert capsys.readouterr().out.strip()
