@@ -43,6 +43,9 @@ from enum import Enum
 SCREW_E = 206e9
 #: Shear modulus of steel (Pa).
 SCREW_G = 79.3e9
+#: A nut this fraction of the span beyond an end of the shaft is taken as at that end: an
+#: axis at the end of its travel puts it there up to round-off (0.55 + 0.3 != 0.85).
+END_TOLERANCE = 1e-9
 
 
 class ScrewSupport(Enum):
@@ -116,6 +119,12 @@ class BallScrew:
                 raise ValueError(
                     f"BallScrew.{name} must be > 0 (N/m, N m/rad) or inf to ignore it, got {v!r}"
                 )
+        try:  # d^4 of an absurd diameter overflows
+            huge = not math.isfinite(self.polar_moment)
+        except OverflowError:
+            huge = True
+        if huge:
+            raise ValueError(f"BallScrew.root_diameter = {self.root_diameter!r} m is too large")
         if not isinstance(self.support, ScrewSupport):
             raise TypeError(f"BallScrew.support must be a ScrewSupport, got {self.support!r}")
         if self.include_torsion:
@@ -136,14 +145,17 @@ class BallScrew:
         return math.pi * self.root_diameter**4 / 32.0
 
     def _check(self, a: float) -> float:
+        """``a`` within ``[0, span]``; a nut that round-off puts a hair beyond an end (by at
+        most END_TOLERANCE of the span) is clipped onto it."""
         a = float(a)
-        if not math.isfinite(a) or a < 0.0 or a > self.span:
+        tol = END_TOLERANCE * self.span
+        if not math.isfinite(a) or a < -tol or a > self.span + tol:
             raise ValueError(
                 f"the nut at a = {a!r} m from the fixed bearing is outside the screw shaft "
                 f"[0, {self.span}] m ({self.support.value}); check the axis travel and the "
                 f"nut and bearing positions"
             )
-        return a
+        return min(max(a, 0.0), self.span)
 
     # ------------------------------------------------------------------ stiffness terms
     def shaft_stiffness(self, nut_position: float) -> float:

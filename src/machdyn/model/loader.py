@@ -5,6 +5,7 @@ Every error names the file, the line, the field and what would be valid.
 
 from __future__ import annotations
 
+import codecs
 import difflib
 import re
 import types
@@ -21,6 +22,8 @@ from ..joints.linear import ConstantScrew, LinearLaw
 from . import schema as s
 from .core import (
     GROUND,
+    IDENTITY_FRAME,
+    NO_INERTIA,
     Axis,
     BallScrewJoint,
     BeamBody,
@@ -41,38 +44,195 @@ class ModelFileError(ModelError):
     """A model file is invalid; the message starts with ``file:line:``."""
 
 
+# ---------------------------------------------------------------- limits of the reader
+# Far above any real machine (whose file has a few hundred lines and a nesting depth of 6);
+# they stop a wrong or hostile file before it exhausts memory or time. Listed with the
+# schema's limits in docs/model-format.md, section "Limits".
+#: largest model file (bytes, or characters for ``loads``)
+MAX_FILE_BYTES = 10_000_000
+#: deepest nesting of lists and mappings
+MAX_DEPTH = 64
+#: values (scalars, lists, mappings) once aliases and merge keys are expanded
+MAX_NODES = 250_000
+#: problems listed in one message; the rest are counted
+MAX_MESSAGES = 20
+
+_LIMITS = "see 'Limits' in docs/model-format.md"
+
+
+class _Refused(Exception):
+    """The YAML text is well formed but machdyn will not read it; ``mark`` is where."""
+
+    def __init__(self, message: str, mark):
+        super().__init__(message)
+        self.message = message
+        self.mark = mark
+
+
 # ---------------------------------------------------------------- YAML with line numbers
-class _Loader(yaml.SafeLoader):
-    """YAML 1.2 booleans: only true/false. Axis names Y and N, and the key ``on``, stay text;
-    floats may be written without a dot (``2e8``)."""
+#: integers: decimal, 0x hexadecimal, 0b binary; leading zeros are read, then refused
+_INT = re.compile(r"^(?:[-+]?[0-9][0-9_]*|[-+]?0b[01_]+|[-+]?0x[0-9a-fA-F_]+)$")
+_LEADING_ZERO = re.compile(r"^([-+]?)0[0-9_]+$")
+#: floats need a dot or an exponent (2e8 is a float); no YAML 1.1 base-60 numbers
+_FLOAT = re.compile(r"""^(?:[-+]?[0-9][0-9_]*\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+                        |[-+]?[0-9][0-9_]*[eE][-+]?[0-9]+
+                        |[-+]?\.[0-9][0-9_]*(?:[eE][-+]?[0-9]+)?
+                        |[-+]?\.(?:inf|Inf|INF)
+                        |\.(?:nan|NaN|NAN))$""", re.X)
+
+
+try:  # libyaml scans and parses in C, six times faster; composing stays in Python (below)
+    from yaml.cyaml import CParser as _CParser
+except ImportError:  # pragma: no cover - PyYAML without libyaml
+    _CParser = None
+_PARSER = ((_CParser,) if _CParser is not None
+           else (yaml.reader.Reader, yaml.scanner.Scanner, yaml.parser.Parser))
+
+
+class _Loader(yaml.composer.Composer, *_PARSER, yaml.constructor.SafeConstructor,
+              yaml.resolver.Resolver):
+    """YAML 1.2 booleans and numbers, with limits.
+
+    Only true/false are booleans: axis names Y and N, and the key ``on``, stay text. Floats
+    may be written without a dot (``2e8``). ``010`` is refused instead of read as octal 8 and
+    ``1:30`` stays text instead of 90. Nesting depth and the size after expanding aliases
+    are counted while composing, before anything is expanded; an alias inside its own anchor
+    is refused.
+    """
+
+    def __init__(self, stream):
+        if _CParser is not None:
+            _CParser.__init__(self, stream)
+        else:  # pragma: no cover
+            yaml.reader.Reader.__init__(self, stream)
+            yaml.scanner.Scanner.__init__(self)
+            yaml.parser.Parser.__init__(self)
+        yaml.composer.Composer.__init__(self)
+        yaml.constructor.SafeConstructor.__init__(self)
+        yaml.resolver.Resolver.__init__(self)
+        self._depth = 0
+        #: values of the document so far, aliases and merge keys expanded
+        self._total = 0
+        #: id(node) -> (values in it once aliases are expanded, its height)
+        self._sizes: dict[int, tuple[int, int]] = {}
+
+    def _count(self, n: int, mark) -> None:
+        self._total += n
+        if self._total > MAX_NODES:
+            raise _Refused(self._too_big(), mark)
+
+    def compose_node(self, parent, index):
+        mark = self.peek_event().start_mark
+        if self.check_event(yaml.AliasEvent):
+            node = super().compose_node(parent, index)
+            size = self._sizes.get(id(node))
+            if size is None:
+                raise _Refused("an alias refers to a list or mapping that contains it (a "
+                               "structure without end)", mark)
+            if self._depth + size[1] > MAX_DEPTH:
+                raise _Refused(self._too_deep(), mark)
+            self._count(size[0], mark)
+            return node
+        if self._depth >= MAX_DEPTH:
+            raise _Refused(self._too_deep(), mark)
+        self._count(1, mark)
+        self._depth += 1
+        try:
+            node = super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+        if isinstance(node, yaml.ScalarNode):
+            size = (1, 1)
+        else:
+            kids = (node.value if isinstance(node, yaml.SequenceNode)
+                    else [x for pair in node.value for x in pair])
+            below = [self._sizes[id(k)] for k in kids]
+            size = (1 + sum(n for n, _ in below), 1 + max((h for _, h in below), default=0))
+        self._sizes[id(node)] = size
+        return node
+
+    def flatten_mapping(self, node):
+        before = {id(k) for k, _ in node.value}
+        super().flatten_mapping(node)
+        self._count(sum(self._sizes.get(id(k), (1, 1))[0] + self._sizes.get(id(v), (1, 1))[0]
+                        for k, v in node.value if id(k) not in before), node.start_mark)
+
+    def construct_object(self, node, deep=False):
+        try:
+            return super().construct_object(node, deep=deep)
+        except (ValueError, TypeError, OverflowError) as exc:  # an explicit tag, e.g. !!float x
+            what = node.value if isinstance(node, yaml.ScalarNode) else node.id
+            raise _Refused(f"{str(what)[:30]!r} cannot be read as "
+                           f"{node.tag.replace('tag:yaml.org,2002:', '!!')}: {exc}",
+                           node.start_mark) from None
+
+    def construct_yaml_int(self, node):
+        value = self.construct_scalar(node)
+        zero = _LEADING_ZERO.match(value)
+        if zero:
+            plain = zero.group(1) + (value.lstrip("+-").replace("_", "").lstrip("0") or "0")
+            raise _Refused(f"{value}: a number with a leading zero is octal in YAML 1.1 "
+                           f"(010 would be 8); write {plain}, or quote it ('{value}') if it "
+                           "is a name", node.start_mark)
+        try:
+            return super().construct_yaml_int(node)
+        except ValueError:
+            raise _Refused(f"{value[:30]}{'...' if len(value) > 30 else ''} is not an "
+                           "integer machdyn can read", node.start_mark) from None
+
+    @staticmethod
+    def _too_deep() -> str:
+        return f"lists and mappings are nested deeper than {MAX_DEPTH} levels, the limit " \
+               f"({_LIMITS})"
+
+    @staticmethod
+    def _too_big() -> str:
+        return f"more than {MAX_NODES:,} values once aliases (*name) and merge keys (<<) " \
+               f"are expanded, the limit ({_LIMITS})"
 
 
 _Loader.yaml_implicit_resolvers = {
-    k: [(tag, rx) for tag, rx in v if tag != "tag:yaml.org,2002:bool"]
+    k: [(tag, rx) for tag, rx in v if tag not in ("tag:yaml.org,2002:bool",
+                                                  "tag:yaml.org,2002:int",
+                                                  "tag:yaml.org,2002:float")]
     for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()
 }
 _Loader.add_implicit_resolver(
     "tag:yaml.org,2002:bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"),
     list("tTfF"))
-_Loader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"), list("-+0123456789"))
+_Loader.add_implicit_resolver("tag:yaml.org,2002:int", _INT, list("-+0123456789"))
+_Loader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT, list("-+0123456789."))
+_Loader.add_constructor("tag:yaml.org,2002:int", _Loader.construct_yaml_int)
 
 
-def _lines(node: yaml.Node, path: tuple, out: dict, dupes: list) -> None:
-    """Line of every key and item by path; repeated keys of one mapping go to ``dupes``."""
+def _key(node: yaml.Node):
+    return node.value if isinstance(node, yaml.ScalarNode) else f"<{node.id}>"
+
+
+def _lines(node: yaml.Node, path: tuple, out: dict, dupes: list, seen: set) -> None:
+    """Line of every key and item by path; repeated keys of one mapping go to ``dupes``.
+
+    A list or mapping reached again through an alias is walked once, at its first path."""
     out.setdefault(path, node.start_mark.line + 1)
+    if isinstance(node, yaml.ScalarNode) or id(node) in seen:
+        return
+    seen.add(id(node))
     if isinstance(node, yaml.MappingNode):
         for k, v in node.value:
-            if path + (k.value,) in out:
-                dupes.append((k.start_mark.line + 1, path + (k.value,),
-                              out[path + (k.value,)]))
-            out[path + (k.value,)] = k.start_mark.line + 1
-            _lines(v, path + (k.value,), out, dupes)
+            key = path + (_key(k),)
+            if key in out:
+                dupes.append((k.start_mark.line + 1, key, out[key]))
+            out[key] = k.start_mark.line + 1
+            _lines(v, key, out, dupes, seen)
     elif isinstance(node, yaml.SequenceNode):
         for i, v in enumerate(node.value):
             out[path + (i,)] = v.start_mark.line + 1
-            _lines(v, path + (i,), out, dupes)
+            _lines(v, path + (i,), out, dupes, seen)
+
+
+def line_of(lines: dict, path: tuple) -> int | None:
+    """Line of the field ``path`` in a model file, or of its nearest enclosing field."""
+    return _line_of(lines, path)[0]
 
 
 def _line_of(lines: dict, loc: tuple) -> tuple[int | None, tuple]:
@@ -173,6 +333,8 @@ def _explain(err: dict) -> str:
         return "a 'type' field is required here"
     if kind == "literal_error" and loc and loc[-1] == "machdyn":
         return "unsupported file format version; this machdyn reads 'machdyn: 1'"
+    if kind == "value_error":  # our own validators: the message without pydantic's prefix
+        return str(err["msg"]).removeprefix("Value error, ")
     return err["msg"]
 
 
@@ -207,9 +369,34 @@ def _section(name: str, spec, nu: float) -> sec.SectionProperties:
             return sec.rectangle(spec.width, spec.height, nu=nu)
         if isinstance(spec, s.HollowBoxSection):
             return sec.hollow_box(spec.width, spec.height, spec.wall, flange=spec.flange)
+        _mesh_size_limit(name, spec.vertices)
         return sec.polygon(spec.vertices)
     except ValueError as exc:
         raise ModelError(str(exc), ("sections", name)) from exc
+
+
+def _mesh_size_limit(name: str, vertices) -> None:
+    """Refuse a polygon whose torsion mesh would be huge: the mesh size is a fraction of
+    area / perimeter, so the number of triangles grows with perimeter^2 / area."""
+    v = np.asarray(vertices, dtype=float)
+    w = np.roll(v, -1, axis=0)
+    area = 0.5 * abs(float(np.sum(v[:, 0] * w[:, 1] - w[:, 0] * v[:, 1])))
+    perimeter = float(np.sum(np.linalg.norm(w - v, axis=1)))
+    if area > 0 and perimeter**2 > s.MAX_POLYGON_SLENDERNESS * area:
+        raise ModelError(
+            f"the polygon is too slender to mesh: perimeter^2 / area = {perimeter**2 / area:.4g}"
+            f", more than the limit of {s.MAX_POLYGON_SLENDERNESS:g} (a solid rectangle of "
+            "aspect ratio about 500; see 'Limits' in docs/model-format.md); give a thin-walled "
+            "section as type: properties", ("sections", name, "vertices"))
+
+
+def _dof_limit(spec: s.ModelSpec) -> None:
+    """Refuse a model with more degrees of freedom than machdyn will build."""
+    dof = sum(6 * (b.elements + 1) if isinstance(b, s.BeamSpec) else 6
+              for b in spec.bodies.values() if not isinstance(b, s.GroundSpec))
+    if dof > s.MAX_DOF:
+        raise ModelError(f"the bodies have {dof:,} degrees of freedom, more than the limit of "
+                         f"{s.MAX_DOF:,} (see 'Limits' in docs/model-format.md)", ("bodies",))
 
 
 def _lookup(table: dict, key: str, what: str, path: tuple):
@@ -225,13 +412,18 @@ def _inertia(v) -> tuple:
     return tuple(map(tuple, np.diag(a) if a.shape == (3,) else a))
 
 
-def build(spec: s.ModelSpec, source: str = "<python>") -> Model:
-    """Turn a checked :class:`ModelSpec` into a :class:`Model` (raises ModelError with paths)."""
+def build(spec: s.ModelSpec, source: str = "<python>", lines: dict | None = None) -> Model:
+    """Turn a checked :class:`ModelSpec` into a :class:`Model` (raises ModelError with paths).
+
+    ``lines`` (field path -> line in the file) is kept in ``Model.lines`` for messages."""
+    _dof_limit(spec)
     materials = {n: _material(n, m, spec.materials) for n, m in spec.materials.items()}
     sections: dict = {}
 
     def section(name: str, nu: float):
-        key = (name, nu if isinstance(spec.sections[name], s.RectangleSection) else None)
+        sp = spec.sections[name]
+        key = ((name, nu if isinstance(sp, s.RectangleSection) else None)
+               if not isinstance(sp, s.PolygonSection) else tuple(sp.vertices))
         if key not in sections:  # each shape is computed once (polygons solve a mesh)
             sections[key] = _section(name, spec.sections[name], nu)
         return sections[key]
@@ -246,22 +438,34 @@ def build(spec: s.ModelSpec, source: str = "<python>") -> Model:
                 raise ModelError(f"the ground body must be named {GROUND!r}", p)
             bodies.append(Ground())
         elif isinstance(b, s.RigidSpec):
-            bodies.append(RigidBody(name, b.mass, b.com, _inertia(b.inertia)))
+            inertia = _inertia(b.inertia)
+            if not np.any(inertia):
+                raise ModelError("inertia is zero: a rigid body needs its rotary inertia "
+                                 "(kg m^2); a body without one is type: point_mass",
+                                 p + ("inertia",))
+            bodies.append(RigidBody(name, b.mass, b.com, inertia))
+        elif isinstance(b, s.PointMassSpec):
+            bodies.append(RigidBody(name, b.mass, b.at, NO_INERTIA))
         else:
+            length = float(np.linalg.norm(np.subtract(b.end, b.start)))
+            if length <= 1e-9 * max(1.0, *map(abs, b.start + b.end)):
+                raise ModelError(f"the beam is {length:.3g} m long: start and end (nearly) "
+                                 "coincide", p + ("end",))
             mat = _lookup(materials, b.material, "material", p + ("material",))
             _lookup(spec.sections, b.section, "section", p + ("section",))
             bodies.append(BeamBody(name, b.start, b.end, section(b.section, mat.nu), mat,
-                                   b.orientation,
-                                   b.elements, BeamTheory(b.theory)))
+                                   b.orientation, b.elements, BeamTheory(b.theory),
+                                   rotary_inertia=b.rotary_inertia))
     axes = tuple(Axis(n, a.direction, a.min, a.max,
                       (a.moves,) if isinstance(a.moves, str) else tuple(a.moves), a.on)
                  for n, a in spec.axes.items())
     joints = []
     for j in spec.joints:
         if isinstance(j, s.FixedSpec):
-            joints.append(FixedJoint(j.name, j.bodies[0], j.bodies[1], j.at))
+            joints.append(FixedJoint(j.name, j.bodies[0], j.bodies[1], j.at,
+                                     tuple(j.release), j.frame or IDENTITY_FRAME))
         elif isinstance(j, s.SpringSpec):
-            frame = j.frame or ((1.0, 0, 0), (0, 1.0, 0), (0, 0, 1.0))
+            frame = j.frame or IDENTITY_FRAME
             joints.append(SpringJoint(j.name, j.bodies[0], j.bodies[1], j.at,
                                       LinearLaw(j.stiffness, j.damping), frame))
         elif isinstance(j, s.GuideSpec):
@@ -272,7 +476,8 @@ def build(spec: s.ModelSpec, source: str = "<python>") -> Model:
             joints.append(BallScrewJoint(j.name, j.screw_body, j.nut_body, j.direction, j.nut,
                                          j.bearing, screw_law(j, ("joints", len(joints)))))
     points = tuple(Point(n, p.body, p.at) for n, p in spec.points.items())
-    return Model(tuple(bodies), tuple(joints), axes, points, spec.gravity, spec.name, source)
+    return Model(tuple(bodies), tuple(joints), axes, points, spec.gravity, spec.name, source,
+                 dict(lines or {}))
 
 
 def carriage_law(spec, path: tuple = ()):
@@ -319,38 +524,77 @@ def screw_law(spec: s.ScrewSpec, path: tuple):
         raise ModelError(str(exc), path + ("shaft",)) from exc
 
 
-def loads(text: str, source: str = "<string>") -> Model:
-    """Parse and validate a model from YAML text; ``source`` names it in errors."""
+def _yaml(text: str, source: str) -> tuple[object, dict]:
+    """The data of a YAML text and the line of every field, within the reader's limits."""
+    def where(mark) -> str:
+        return f"{source}:{mark.line + 1}" if mark is not None else source
+
+    if "\x00" in text:
+        line = text.count("\n", 0, text.index("\x00")) + 1
+        raise ModelFileError(f"{source}:{line}: contains NUL characters: a binary file or "
+                             "UTF-16 text, not a YAML model file (save it as UTF-8 text)")
+    lines: dict = {}
+    dupes: list = []
     try:
-        node = yaml.compose(text, Loader=_Loader)
-        data = yaml.load(text, Loader=_Loader)
+        loader = _Loader(text)  # checks the characters
+        try:
+            node = loader.get_single_node()
+            if node is not None:
+                _lines(node, (), lines, dupes, set())
+            data = loader.construct_document(node) if node is not None else None
+        finally:
+            loader.dispose()
+    except _Refused as exc:
+        raise ModelFileError(f"{where(exc.mark)}: {exc.message}") from None
+    except yaml.reader.ReaderError as exc:  # libyaml counts UTF-8 bytes, PyYAML characters
+        before = (text.encode("utf-8")[:max(exc.position, 0)].decode("utf-8", "replace")
+                  if _CParser is not None else text[:max(exc.position, 0)])
+        line = before.count("\n") + 1
+        raise ModelFileError(f"{source}:{line}: not valid YAML: the character "
+                             f"U+{exc.character:04X} is not allowed in YAML text") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
-        where = f"{source}:{mark.line + 1}" if mark else source
-        raise ModelFileError(f"{where}: not valid YAML: {getattr(exc, 'problem', exc)}") from exc
+        problem = getattr(exc, "problem", None) or str(exc)
+        if "maximum nesting depth" in problem:  # libyaml's own limit (1000) came first
+            raise ModelFileError(f"{where(mark)}: {_Loader._too_deep()}") from None
+        raise ModelFileError(f"{where(mark)}: not valid YAML: {problem}") from None
     if not isinstance(data, dict):
         raise ModelFileError(f"{source}:1: a model file must be a mapping with 'machdyn: 1', "
                              "'bodies', 'joints', ...")
-    lines: dict = {}
-    dupes: list = []
-    _lines(node, (), lines, dupes)
     if dupes:
         raise ModelFileError("\n".join(
             f"{source}:{line}: {field_path(path)}: repeated key (first at line {first}); "
-            "each key may appear once" for line, path, first in dupes))
+            "each key may appear once" for line, path, first in dupes[:MAX_MESSAGES])
+            + _more(source, len(dupes)))
+    return data, lines
+
+
+def _more(source: str, count: int) -> str:
+    if count <= MAX_MESSAGES:
+        return ""
+    return f"\n{source}: ... and {count - MAX_MESSAGES} more problems"
+
+
+def loads(text: str, source: str = "<string>") -> Model:
+    """Parse and validate a model from YAML text; ``source`` names it in errors."""
+    if len(text) > MAX_FILE_BYTES:
+        raise ModelFileError(f"{source}: {len(text):,} characters, more than the limit of "
+                             f"{MAX_FILE_BYTES:,} for a model file ({_LIMITS})")
+    data, lines = _yaml(text, source)
     try:
         spec = s.ModelSpec.model_validate(data)
     except ValidationError as exc:
+        errors = exc.errors()
         msgs = []
-        for err in exc.errors():
+        for err in errors[:MAX_MESSAGES]:
             line, path = _line_of(lines, err["loc"])
             if err["type"] in ("extra_forbidden", "missing") and path[-1:] != err["loc"][-1:]:
                 path = path + (err["loc"][-1],)
             where = f"{source}:{line}" if line else source
             msgs.append(f"{where}: {field_path(path)}: {_explain(err)}")
-        raise ModelFileError("\n".join(msgs)) from None
+        raise ModelFileError("\n".join(msgs) + _more(source, len(errors))) from None
     try:
-        return build(spec, source)
+        return build(spec, source, lines)
     except ModelError as exc:
         line, _ = _line_of(lines, exc.path)
         where = f"{source}:{line}" if line else source
@@ -359,10 +603,28 @@ def loads(text: str, source: str = "<string>") -> Model:
 
 
 def load(path: str | Path) -> Model:
-    """Read and validate the model file at ``path``."""
+    """Read and validate the model file at ``path`` (UTF-8 YAML, at most MAX_FILE_BYTES)."""
+    if not str(path).strip():
+        raise ModelFileError("the model file name is empty; give a model file (YAML), or no "
+                             "name at all for the built-in example")
     p = Path(path)
+    if p.is_dir():
+        raise ModelFileError(f"{p}: is a folder, not a model file")
     try:
-        text = p.read_text(encoding="utf-8")
+        with open(p, "rb") as fh:
+            raw = fh.read(MAX_FILE_BYTES + 1)
     except OSError as exc:
-        raise ModelFileError(f"{p}: cannot read the model file: {exc.strerror}") from None
+        raise ModelFileError(f"{p}: cannot read the model file: "
+                             f"{exc.strerror or exc}") from None
+    if len(raw) > MAX_FILE_BYTES:
+        raise ModelFileError(f"{p}: larger than {MAX_FILE_BYTES:,} bytes, the limit for a "
+                             f"model file ({_LIMITS})")
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = raw.count(b"\n", 0, exc.start) + 1
+        utf16 = raw.startswith((codecs.BOM_UTF16_LE, codecs.BOM_UTF16_BE))
+        raise ModelFileError(
+            f"{p}:{line}: not UTF-8 text (byte 0x{raw[exc.start]:02x} at offset {exc.start})"
+            + ("; it is UTF-16" if utf16 else "") + ": save the model file as UTF-8") from None
     return loads(text, str(p))

@@ -10,33 +10,106 @@ from typing import Annotated, Any, Literal, Union
 
 import numpy as np
 from pydantic import (
+    AfterValidator,
     BaseModel,
     BeforeValidator,
     ConfigDict,
     Discriminator,
     Field,
-    PositiveFloat,
-    PositiveInt,
     StrictBool,
     Tag,
 )
 
-Vec3 = tuple[float, float, float]
-Vec6 = tuple[float, float, float, float, float, float]
-NonNegative = Annotated[float, Field(ge=0)]
+# ---------------------------------------------------------------- limits
+# Far above any real machine; they keep a wrong or hostile file from exhausting memory or
+# time. docs/model-format.md, section "Limits", lists them (and the loader's own).
+#: elements of one beam
+MAX_ELEMENTS = 10_000
+#: degrees of freedom of the whole model, before rigid joints are eliminated
+MAX_DOF = 2_000_000
+#: loaded balls of one carriage
+MAX_BALLS = 10_000
+#: vertices of one polygon section
+MAX_VERTICES = 2_000
+#: perimeter^2 / area of a polygon section (its mesh grows with it): a solid rectangle of
+#: aspect ratio up to about 500; a circle has 4 pi = 12.6
+MAX_POLYGON_SLENDERNESS = 2_000.0
+#: largest magnitude of any number in a model file (far beyond any stiffness or modulus),
+#: and smallest besides 0 (far below any length, area or ball constant): products and powers
+#: of a few such numbers stay finite and non-zero in floating point
+MAX_MAGNITUDE = 1e30
+MIN_MAGNITUDE = 1e-30
+
+_LIMITS = "see 'Limits' in docs/model-format.md"
+
+
+def _number(v: Any) -> Any:
+    """A number, not a boolean; integers too large for a float are refused here."""
+    if isinstance(v, bool):
+        raise ValueError("a number is expected, got a boolean (true/false)")
+    if isinstance(v, int) and not -1e308 < v < 1e308:
+        raise ValueError("the number is too large")
+    return v
+
+
+def _magnitude(v: float) -> float:
+    if abs(v) > MAX_MAGNITUDE:
+        raise ValueError(f"{v:.3g} is beyond ±{MAX_MAGNITUDE:.0e}, the largest number "
+                         f"machdyn reads ({_LIMITS})")
+    if v != 0 and abs(v) < MIN_MAGNITUDE:
+        raise ValueError(f"{v:.3g} is closer to 0 than ±{MIN_MAGNITUDE:.0e}, the smallest "
+                         f"number besides 0 that machdyn reads ({_LIMITS})")
+    return v
+
+
+def _whole(v: Any) -> Any:
+    """A whole number: not a boolean, not a number with a fractional part."""
+    if isinstance(v, bool):
+        raise ValueError("a whole number is expected, got a boolean (true/false)")
+    if isinstance(v, float) and not (np.isfinite(v) and v == int(v)):
+        raise ValueError(f"a whole number is expected, got {v!r}")
+    return v
+
+
+def _at_most(limit: int, what: str):
+    """A whole number, or the length of a list, at most ``limit``."""
+    def check(v):
+        if (len(v) if isinstance(v, list) else v) > limit:
+            raise ValueError(f"more than {limit:,} {what}, the limit ({_LIMITS})")
+        return v
+
+    return AfterValidator(check)
+
+
+#: a real number (an integer is accepted; booleans and non-finite values are refused)
+Real = Annotated[float, BeforeValidator(_number), AfterValidator(_magnitude)]
+Positive = Annotated[Real, Field(gt=0)]
+NonNegative = Annotated[Real, Field(ge=0)]
+Vec3 = tuple[Real, Real, Real]
+Vec6 = tuple[Real, Real, Real, Real, Real, Real]
 NonNegative6 = tuple[NonNegative, NonNegative, NonNegative, NonNegative, NonNegative,
                      NonNegative]
+#: a whole number >= 1 (``12.0`` is accepted, ``12.5`` and ``true`` are not)
+Count = Annotated[int, BeforeValidator(_whole), Field(ge=1)]
+#: the names of the relative motions of a fixed joint, in its frame (core.JOINT_DOF)
+JointMotion = Literal["x", "y", "z", "rx", "ry", "rz"]
 
 
 def _inertia(v: Any):
     """[Ixx, Iyy, Izz] or a 3x3 tensor (kg m^2), checked in one place for one clear error."""
+    rows = v if isinstance(v, (list, tuple)) else [v]
+    flat = [x for r in rows for x in (r if isinstance(r, (list, tuple)) else [r])]
+    if any(isinstance(x, bool) for x in flat):
+        raise ValueError("inertia must be numbers (kg m^2), got a boolean (true/false)")
     try:
         a = np.asarray(v, dtype=float)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         a = None
     if a is None or a.shape not in ((3,), (3, 3)) or not np.all(np.isfinite(a)):
         raise ValueError("inertia must be [Ixx, Iyy, Izz] or a 3x3 tensor of finite numbers "
                          "(kg m^2)")
+    for x in a.flat:
+        _magnitude(float(x))
     return tuple(map(float, a)) if a.shape == (3,) else tuple(tuple(map(float, r)) for r in a)
 
 
@@ -49,15 +122,15 @@ class Strict(BaseModel):
 
 # ---------------------------------------------------------------- materials
 class MaterialSpec(Strict):
-    E: PositiveFloat = Field(description="Young's modulus (Pa)")
-    density: PositiveFloat = Field(description="density (kg/m^3)")
-    nu: Annotated[float, Field(gt=-1, lt=0.5)] | None = Field(None, description="Poisson ratio")
-    G: PositiveFloat | None = Field(None, description="shear modulus (Pa)")
+    E: Positive = Field(description="Young's modulus (Pa)")
+    density: Positive = Field(description="density (kg/m^3)")
+    nu: Annotated[Real, Field(gt=-1, lt=0.5)] | None = Field(None, description="Poisson ratio")
+    G: Positive | None = Field(None, description="shear modulus (Pa)")
 
 
 class MixturePart(Strict):
     material: str
-    fraction: Annotated[float, Field(gt=0, le=1)]
+    fraction: Annotated[Real, Field(gt=0, le=1)]
 
 
 class MixtureSpec(Strict):
@@ -77,31 +150,32 @@ MaterialEntry = Annotated[
 # ---------------------------------------------------------------- sections
 class PropertiesSection(Strict):
     type: Literal["properties"]
-    A: PositiveFloat
-    Iy: PositiveFloat
-    Iz: PositiveFloat
-    J: PositiveFloat
-    Asy: PositiveFloat | None = None
-    Asz: PositiveFloat | None = None
+    A: Positive
+    Iy: Positive
+    Iz: Positive
+    J: Positive
+    Asy: Positive | None = None
+    Asz: Positive | None = None
 
 
 class RectangleSection(Strict):
     type: Literal["rectangle"]
-    width: PositiveFloat
-    height: PositiveFloat
+    width: Positive
+    height: Positive
 
 
 class HollowBoxSection(Strict):
     type: Literal["hollow_box"]
-    width: PositiveFloat
-    height: PositiveFloat
-    wall: PositiveFloat
-    flange: PositiveFloat | None = None
+    width: Positive
+    height: Positive
+    wall: Positive
+    flange: Positive | None = None
 
 
 class PolygonSection(Strict):
     type: Literal["polygon"]
-    vertices: list[tuple[float, float]] = Field(min_length=3)
+    vertices: Annotated[list[tuple[Real, Real]],
+                        _at_most(MAX_VERTICES, "vertices")] = Field(min_length=3)
 
 
 SectionSpec = Annotated[
@@ -117,7 +191,7 @@ class GroundSpec(Strict):
 
 class RigidSpec(Strict):
     type: Literal["rigid"]
-    mass: PositiveFloat = Field(description="kg")
+    mass: Positive = Field(description="kg")
     com: Vec3 = Field(description="centre of mass at the home pose (m)")
     inertia: Inertia = Field(
         description="about the centre of mass, global axes (kg m^2): [Ixx, Iyy, Izz] or 3x3")
@@ -130,18 +204,27 @@ class BeamSpec(Strict):
     section: str
     material: str
     orientation: Vec3 = (0.0, 0.0, 1.0)
-    elements: PositiveInt = 10
+    elements: Annotated[Count, _at_most(MAX_ELEMENTS, "elements per beam")] = 10
     theory: Literal["euler_bernoulli", "timoshenko"] = "euler_bernoulli"
+    rotary_inertia: StrictBool = Field(
+        True, description="keep the sections' rotary inertia in bending (false: textbook)")
 
 
-BodySpec = Annotated[Union[GroundSpec, RigidSpec, BeamSpec], Field(discriminator="type")]
+class PointMassSpec(Strict):
+    type: Literal["point_mass"]
+    mass: Positive = Field(description="kg")
+    at: Vec3 = Field(description="position at the home pose (m)")
+
+
+BodySpec = Annotated[Union[GroundSpec, RigidSpec, BeamSpec, PointMassSpec],
+                     Field(discriminator="type")]
 
 
 # ---------------------------------------------------------------- axes
 class AxisSpec(Strict):
     direction: Vec3
-    min: float = Field(description="lower travel limit (m)")
-    max: float = Field(description="upper travel limit (m)")
+    min: Real = Field(description="lower travel limit (m)")
+    max: Real = Field(description="upper travel limit (m)")
     moves: str | list[str] = Field(description="the body or bodies the axis carries")
     on: str = "ground"
 
@@ -159,11 +242,11 @@ class ConstantCarriageLaw(Strict):
 class RowsSpec(Strict):
     """Ball-row positions in the carriage section; defaults: a size-45 carriage."""
 
-    upper_y: PositiveFloat = Field(0.0185, description="lateral position, upper rows (m)")
-    upper_z: float = Field(0.0075, description="normal position of the upper rows (m)")
-    lower_y: PositiveFloat = Field(0.0205, description="lateral position, lower rows (m)")
-    lower_z: float = Field(-0.0075, description="normal position of the lower rows (m)")
-    length: PositiveFloat = Field(0.114, description="loaded length of a ball row (m)")
+    upper_y: Positive = Field(0.0185, description="lateral position, upper rows (m)")
+    upper_z: Real = Field(0.0075, description="normal position of the upper rows (m)")
+    lower_y: Positive = Field(0.0205, description="lateral position, lower rows (m)")
+    lower_z: Real = Field(-0.0075, description="normal position of the lower rows (m)")
+    length: Positive = Field(0.114, description="loaded length of a ball row (m)")
 
 
 PreloadName = Literal["opposed_rows", "all_balls", "ball_share", "per_ball"]
@@ -174,30 +257,31 @@ class HertzCarriageLaw(Strict):
     """Four-row circular-arc ball carriage from catalogue data (Hertz contact per ball)."""
 
     type: Literal["hertz"]
-    ball_diameter: PositiveFloat = Field(description="m")
-    conformity: Annotated[float, Field(gt=0.5, lt=1.0)] = Field(
+    ball_diameter: Positive = Field(description="m")
+    conformity: Annotated[Real, Field(gt=0.5, lt=1.0)] = Field(
         description="groove radius / ball diameter")
-    balls: PositiveInt = Field(description="loaded balls in all four rows")
-    contact_angle_deg: Annotated[float, Field(gt=0, lt=90)] = 45.0
+    balls: Annotated[Count, _at_most(MAX_BALLS, "balls")] = Field(
+        description="loaded balls in all four rows")
+    contact_angle_deg: Annotated[Real, Field(gt=0, lt=90)] = 45.0
     preload: NonNegative | None = Field(None, description="preload force (N)")
     preload_fraction: NonNegative | None = Field(
         None, description="preload as a fraction of dynamic_load_rating")
-    dynamic_load_rating: PositiveFloat | None = Field(None, description="C (N)")
+    dynamic_load_rating: Positive | None = Field(None, description="C (N)")
     preload_convention: PreloadName = "opposed_rows"
     arrangement: ArrangementName = "face_to_face"
-    rail_conformity: Annotated[float, Field(gt=0.5, lt=1.0)] | None = None
+    rail_conformity: Annotated[Real, Field(gt=0.5, lt=1.0)] | None = None
     rows: RowsSpec | None = None
-    E: PositiveFloat = 208e9
-    nu: Annotated[float, Field(gt=0, lt=0.5)] = 0.3
+    E: Positive = 208e9
+    nu: Annotated[Real, Field(gt=0, lt=0.5)] = 0.3
 
 
 class HertzKhCarriageLaw(Strict):
     """Four-row carriage whose ball law d = kh Q^(2/3) is given (paper 000, eq 21)."""
 
     type: Literal["hertz_kh"]
-    kh: PositiveFloat = Field(description="m N^(-2/3), both contacts of a ball in series")
-    balls: PositiveInt
-    contact_angle_deg: Annotated[float, Field(gt=0, lt=90)] = 45.0
+    kh: Positive = Field(description="m N^(-2/3), both contacts of a ball in series")
+    balls: Annotated[Count, _at_most(MAX_BALLS, "balls")]
+    contact_angle_deg: Annotated[Real, Field(gt=0, lt=90)] = 45.0
     preload: NonNegative = Field(0.0, description="preload force (N)")
     preload_convention: PreloadName = "opposed_rows"
     arrangement: ArrangementName = "face_to_face"
@@ -211,16 +295,16 @@ CarriageLawSpec = Annotated[Union[ConstantCarriageLaw, HertzCarriageLaw, HertzKh
 class ShaftSpec(Strict):
     """A ball screw's shaft, nut and bearings: axial stiffness that depends on the nut."""
 
-    root_diameter: PositiveFloat = Field(description="m")
-    span: PositiveFloat = Field(description="m: bearing span (fixed_fixed) or shaft length")
+    root_diameter: Positive = Field(description="m")
+    span: Positive = Field(description="m: bearing span (fixed_fixed) or shaft length")
     support: Literal["fixed_free", "fixed_fixed"] = "fixed_free"
-    nut_stiffness: PositiveFloat | None = Field(None, description="N/m; none = rigid")
-    bearing_stiffness: PositiveFloat | None = Field(None, description="N/m; none = rigid")
-    mounting_stiffness: PositiveFloat | None = Field(None, description="N/m; none = rigid")
-    E: PositiveFloat = 206e9
-    lead: PositiveFloat | None = Field(None, description="m per revolution")
+    nut_stiffness: Positive | None = Field(None, description="N/m; none = rigid")
+    bearing_stiffness: Positive | None = Field(None, description="N/m; none = rigid")
+    mounting_stiffness: Positive | None = Field(None, description="N/m; none = rigid")
+    E: Positive = 206e9
+    lead: Positive | None = Field(None, description="m per revolution")
     include_torsion: StrictBool = False
-    G: PositiveFloat = 79.3e9
+    G: Positive = 79.3e9
 
 
 # ---------------------------------------------------------------- joints
@@ -229,6 +313,8 @@ class FixedSpec(Strict):
     type: Literal["fixed"]
     bodies: tuple[str, str]
     at: Vec3
+    release: list[JointMotion] = Field([], description="relative motions left free, in frame")
+    frame: tuple[Vec3, Vec3, Vec3] | None = None
 
 
 class SpringSpec(Strict):
@@ -265,8 +351,8 @@ class ScrewSpec(Strict):
     direction: Vec3
     nut: Vec3
     bearing: Vec3
-    stiffness: PositiveFloat | None = Field(None, description="constant axial stiffness of "
-                                                                "the drive (N/m)")
+    stiffness: Positive | None = Field(None, description="constant axial stiffness of the "
+                                                         "drive (N/m)")
     shaft: ShaftSpec | None = None
 
 
@@ -280,7 +366,8 @@ class PointSpec(Strict):
 
 
 class ModelSpec(Strict):
-    machdyn: Literal[1] = Field(description="file format version")
+    machdyn: Annotated[Literal[1], BeforeValidator(_whole)] = Field(
+        description="file format version")
     name: str = "machine"
     gravity: Vec3 = (0.0, 0.0, -9.81)
     materials: dict[str, MaterialEntry] = {}
