@@ -3,9 +3,11 @@
 import json
 import subprocess
 import sys
+import textwrap
 
 import pytest
 
+import machdyn
 from machdyn.cli import main
 
 
@@ -19,7 +21,9 @@ def test_check_json(capsys):
     code, out, _ = run(capsys, "check", "--json")
     info = json.loads(out)
     assert code == 0
-    assert info["dof"] == 114
+    gantry = machdyn.load(machdyn.example_path())
+    # 17 beam nodes and two rigid bodies, 6 DOF each, plus any interior (bubble) DOF
+    assert info["dof"] == machdyn.prepare(gantry).n_dof >= 6 * (17 + 2)
     names = {b["name"]: b["mass_kg"] for b in info["bodies"]}
     assert names == pytest.approx({"beam": 1030.4, "saddle": 263.0, "headstock": 813.0})
     assert info["total_mass_kg"] == pytest.approx(2106.4)
@@ -119,3 +123,113 @@ def test_sweep_with_process_force_reports_iterations(capsys):
     weight = 2106.4 * 9.81
     assert sum(loads[f"y_carriage_{i}"] for i in range(1, 5)) == pytest.approx(weight + 5000)
     assert pose["iterations"] >= 2
+
+
+# ---------------------------------------------------------------- check at the travel's ends
+SLIDE = textwrap.dedent("""\
+    machdyn: 1
+    materials:
+      steel: {E: 210.0e9, nu: 0.3, density: 7850}
+    sections:
+      bar: {type: rectangle, width: 0.05, height: 0.03}
+    bodies:
+      rail:
+        type: beam
+        start: [0, 0, 0]
+        end: [1, 0, 0]
+        section: bar
+        material: steel
+        elements: 4
+      block: {type: rigid, mass: 10, com: [0.5, 0, 0.05], inertia: [0.1, 0.1, 0.1]}
+    axes:
+      X: {direction: [1, 0, 0], min: -0.3, max: 0.6, moves: block}
+    joints:
+      - {name: clamp, type: fixed, bodies: [ground, rail], at: [0, 0, 0]}
+      - name: guide
+        type: linear_guide
+        rail_body: rail
+        carriage_body: block
+        direction: [1, 0, 0]
+        normal: [0, 0, 1]
+        carriages: [{name: c1, at: [0.4, 0, 0.02]}, {name: c2, at: [0.6, 0, 0.02]}]
+        law: {type: constant, normal: 1.0e8, lateral: 1.0e8, roll: 1.0e5}
+    """)
+
+
+def test_check_reports_every_pose_at_the_travel_ends(capsys):
+    code, out, err = run(capsys, "check", "--json")
+    info = json.loads(out)
+    assert code == 0 and err == ""  # the built-in example has no warnings
+    assert info["warnings"] == [] and info["poses_checked"] == "combinations"
+    assert len(info["poses"]) == 8  # 3 axes, two ends each
+    assert {tuple(sorted(p["pose"].items())) for p in info["poses"]} == {
+        (("X", x), ("Y", y), ("Z", z)) for x in (-0.8, 0.8) for y in (-1.0, 1.0)
+        for z in (-0.3, 0.3)}
+    assert all(p["problems"] == [] and p["mechanisms"] == [] for p in info["poses"])
+
+
+def test_check_finds_a_carriage_off_its_rail_and_a_mechanism(capsys, tmp_path):
+    p = tmp_path / "slide.yaml"
+    p.write_text(SLIDE)
+    code, out, err = run(capsys, "check", str(p), "--json")
+    assert code == 0, err  # a report, not an error
+    poses = {p["pose"]["X"]: p for p in json.loads(out)["poses"]}
+    assert set(poses) == {-0.3, 0.6}
+    # at X = 0.6 the carriage c2 is at x = 1.2 m, beyond the 1 m rail
+    assert poses[0.6]["problems"] and "carriage 'c2' of guide 'guide'" in \
+        poses[0.6]["problems"][0]
+    assert "lies outside beam 'rail'" in poses[0.6]["problems"][0]
+    # nothing drives the block along the rail: a mechanism, at every pose that places
+    assert poses[-0.3]["problems"] == [] and poses[-0.3]["mechanisms"]
+    assert "block" in poses[-0.3]["mechanisms"][0]
+    code, out, _ = run(capsys, "check", str(p))
+    assert code == 0 and "poses checked: 2" in out and "mechanism at X = -0.3 m" in out
+    assert "at X = 0.6 m:" in out
+
+
+def test_warnings_go_to_stderr_for_every_command(capsys, tmp_path):
+    p = tmp_path / "soft.yaml"
+    p.write_text(SLIDE.replace("max: 0.6", "max: 0.4").replace("E: 210.0e9", "E: 210000")
+                 + "  - {name: drive, type: spring, bodies: [ground, block], "
+                   "at: [0.5, 0, 0.05], stiffness: [1.0e7, 0, 0, 0, 0, 0]}\n")
+    expected = (f"machdyn: warning: {p}:12: bodies.rail.material: the material of beam "
+                "'rail': E = 2.1e5 Pa is below 1e9 Pa")
+    code, out, err = run(capsys, "check", str(p), "--json")
+    assert code == 0 and expected in err
+    assert json.loads(out)["warnings"][0].startswith(f"{p}:12: bodies.rail.material: ")
+    for args in (["modes", str(p), "--n", "1", "--json"],
+                 ["sweep", str(p), "--axis", "X=0", "--n", "1", "--json"]):
+        code, _, err = run(capsys, *args)
+        assert code == 0 and expected in err, err
+
+
+def test_sweep_writes_its_files_as_one_folder(capsys, tmp_path):
+    out = tmp_path / "out"
+    assert main(["sweep", "--axis", "X=0,0.1", "--n", "2", "--stiffness", "ideal",
+                 "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    names = {p.name for p in out.iterdir()}
+    assert {".machdyn-output", "frequencies.csv", "sweep.json"} <= names
+    assert f"to {out}: " in text and "frequencies.csv" in text
+    listed = (out / ".machdyn-output").read_text().splitlines()[1:]
+    assert set(listed) == names - {".machdyn-output"}
+
+
+@pytest.mark.parametrize("extra, compare", [
+    ([], False), (["--out", "OUT"], True), (["--out", "OUT", "--stiffness", "ideal"], False)])
+def test_sweep_asks_for_the_ideal_frequencies_only_for_out(capsys, tmp_path, monkeypatch,
+                                                           extra, compare):
+    """One sweep computes both: the CLI asks for the ideal joints in the same pass."""
+    from machdyn.analysis import sweep as sw
+
+    calls = []
+
+    def record(model, poses, **kw):
+        calls.append(kw)
+        raise KeyboardInterrupt  # stop here: only the call is looked at
+
+    monkeypatch.setattr(sw, "sweep", record)
+    extra = [str(tmp_path / "out") if a == "OUT" else a for a in extra]
+    assert main(["sweep", "--axis", "X=0,0.1", "--n", "2", "--jobs", "1", *extra]) == 130
+    assert len(calls) == 1 and calls[0]["compare_ideal"] is compare
+    assert calls[0]["jobs"] == 1 and calls[0]["n"] == 2

@@ -4,18 +4,38 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
+import os
 import sys
-from pathlib import Path
+import warnings
 
 import numpy as np
 
 from . import MachdynError, example_path, load, modal, place, prepare
-from .io.sweep_output import sweep_json
+from .model.schema import MAX_MAGNITUDE
 from .summary import modal_summary, model_summary
 
 
 class UsageError(MachdynError):
     """A command-line argument is malformed."""
+
+
+#: Most poses one sweep may have (docs/model-format.md, "Limits").
+MAX_SWEEP_POSES = 1_000_000
+
+
+def _float(text: str, option: str, what: str) -> float:
+    """A finite number from the command line; NaN and infinity are refused."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise UsageError(f"{option}: {text.strip()!r} {what} is not a number") from None
+    if not math.isfinite(v):
+        raise UsageError(f"{option}: {text.strip()!r} {what} is not a finite number")
+    if abs(v) > MAX_MAGNITUDE:
+        raise UsageError(f"{option}: {text.strip()!r} {what} is beyond ±{MAX_MAGNITUDE:.0e}, "
+                         "the largest number machdyn reads")
+    return v
 
 
 def parse_pose(text: str | None) -> dict[str, float]:
@@ -25,13 +45,12 @@ def parse_pose(text: str | None) -> dict[str, float]:
         return pose
     for item in text.split(","):
         name, sep, value = item.partition("=")
-        if not sep or not name.strip():
+        name = name.strip()
+        if not sep or not name:
             raise UsageError(f"--pose: {item!r} is not AXIS=VALUE (e.g. --pose X=0.2,Z=-0.1)")
-        try:
-            pose[name.strip()] = float(value)
-        except ValueError:
-            raise UsageError(f"--pose: {value!r} for axis {name.strip()!r} is not a number "
-                             "(metres)") from None
+        if name in pose:
+            raise UsageError(f"--pose: axis {name!r} is given twice")
+        pose[name] = _float(value, "--pose", f"for axis {name!r} (metres)")
     return pose
 
 
@@ -42,19 +61,44 @@ def parse_axis(text: str) -> tuple[str, np.ndarray]:
     if not sep or not name or not spec:
         raise UsageError(f"--axis: {text!r} is not AXIS=START:STOP:COUNT or AXIS=V1,V2,... "
                          "(e.g. --axis X=-0.4:0.4:41)")
+    option = f"--axis {name}"
+    if ":" not in spec:
+        return name, np.array([_float(v, option, "(a position in metres)")
+                               for v in spec.split(",")])
+    parts = spec.split(":")
     try:
-        if ":" in spec:
-            parts = spec.split(":")
-            if len(parts) != 3:
-                raise ValueError
-            start, stop, count = float(parts[0]), float(parts[1]), int(parts[2])
-            if count < 1:
-                raise UsageError(f"--axis {name}: the count must be >= 1, got {count}")
-            return name, np.linspace(start, stop, count)
-        return name, np.array([float(v) for v in spec.split(",")])
+        if len(parts) != 3:
+            raise ValueError
+        count = int(parts[2])
     except ValueError:
-        raise UsageError(f"--axis {name}: {spec!r} is not START:STOP:COUNT (numbers, count a "
-                         "whole number) or a comma-separated list of positions in metres") from None
+        raise UsageError(f"{option}: {spec!r} is not START:STOP:COUNT (numbers, count a whole "
+                         "number) or a comma-separated list of positions in metres") from None
+    start = _float(parts[0], option, "(START, metres)")
+    stop = _float(parts[1], option, "(STOP, metres)")
+    if count < 1:
+        raise UsageError(f"{option}: the count must be >= 1, got {count}")
+    if count > MAX_SWEEP_POSES:
+        raise UsageError(f"{option}: {count:,} positions, more than the limit of "
+                         f"{MAX_SWEEP_POSES:,} poses per sweep")
+    return name, np.linspace(start, stop, count)
+
+
+def sweep_axes(texts: list[str]) -> dict[str, np.ndarray]:
+    """The ``--axis`` options as axis -> positions; the grid's size is checked first."""
+    axes: dict[str, np.ndarray] = {}
+    size = 1
+    for text in texts:
+        name, values = parse_axis(text)
+        if name in axes:
+            raise UsageError(f"--axis: axis {name!r} is given twice; give all its positions "
+                             "in one --axis")
+        axes[name] = values
+        size *= len(values)
+        if size > MAX_SWEEP_POSES:
+            raise UsageError(f"--axis: the grid has more than {MAX_SWEEP_POSES:,} poses, the "
+                             "limit for one sweep ("
+                             + " x ".join(f"{len(v):,}" for v in axes.values()) + ")")
+    return axes
 
 
 def _numbers(text: str, sizes: tuple[int, ...], what: str, expect: str) -> np.ndarray:
@@ -64,6 +108,11 @@ def _numbers(text: str, sizes: tuple[int, ...], what: str, expect: str) -> np.nd
         v = np.zeros(0)
     if v.size not in sizes:
         raise UsageError(f"{what}: {text!r} must be {expect}")
+    if not np.all(np.isfinite(v)):
+        raise UsageError(f"{what}: {text!r} must be finite numbers, not NaN or infinity")
+    if np.any(np.abs(v) > MAX_MAGNITUDE):
+        raise UsageError(f"{what}: {text!r} has a number beyond ±{MAX_MAGNITUDE:.0e}, the "
+                         "largest number machdyn reads")
     return v
 
 
@@ -82,73 +131,145 @@ def operating_inputs(args):
     return Stiffness(args.stiffness), gravity, loads
 
 
-def _model(path):
-    return load(path if path else example_path())
+def available_cores() -> int:
+    """Cores this process may run on."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):
+        return max(1, os.cpu_count() or 1)
+
+
+def worker_count(jobs: int) -> int:
+    """``--jobs`` checked, and capped at the available cores (with a note on stderr)."""
+    if jobs < 1:
+        raise UsageError(f"--jobs must be >= 1, got {jobs}")
+    cores = available_cores()
+    if jobs > cores:
+        print(f"machdyn: note: --jobs {jobs} is more than the {cores} available cores; "
+              f"using {cores}", file=sys.stderr)
+        return cores
+    return jobs
+
+
+def warn(text: str) -> None:
+    print(f"machdyn: warning: {text}", file=sys.stderr)
+
+
+def _model(path: str | None):
+    """The model file ``path`` (None: the built-in example); its plausibility warnings and
+    the loader's own warnings go to stderr."""
+    from .model.plausibility import check, format_warning
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        model = load(example_path() if path is None else path)
+    for w in caught:
+        warn(f"{model.source}: {w.message}")
+    found = [format_warning(model, w) for w in check(model)]
+    for text in found:
+        warn(text)
+    return model, found
 
 
 def cmd_check(args) -> int:
-    model = _model(args.model)
-    info = model_summary(model, prepare(model))
+    from .analysis.check import check_poses, end_poses
+
+    model, found = _model(args.model)
+    structure = prepare(model)
+    info = model_summary(model, structure)
+    poses = check_poses(model, structure)
+    info["warnings"] = found
+    info["poses_checked"] = end_poses(model)[1]
+    info["poses"] = poses
     if args.json:
         print(json.dumps(info, indent=2))
         return 0
     from rich.console import Console
+    from rich.markup import escape
     from rich.table import Table
 
     con = Console()
-    con.print(f"[bold]{info['model']}[/bold]  ({info['source']})  valid")
+    con.print(f"[bold]{escape(info['model'])}[/bold]  ({escape(info['source'])})  valid")
     t = Table("body", "type", "mass (kg)", title=f"{len(info['bodies'])} bodies")
     for b in info["bodies"]:
-        t.add_row(b["name"], b["type"], f"{b['mass_kg']:.3f}")
+        t.add_row(escape(b["name"]), b["type"], f"{b['mass_kg']:.3f}")
     t.add_row("total", "", f"{info['total_mass_kg']:.3f}", style="bold")
     con.print(t)
     t = Table("joint", "type", "carriages", title=f"{len(info['joints'])} joints")
     for j in info["joint_details"]:
-        t.add_row(j["name"], j["type"], ", ".join(j.get("carriages", [])))
+        t.add_row(escape(j["name"]), j["type"], escape(", ".join(j.get("carriages", []))))
     con.print(t)
     t = Table("axis", "moves", "on", "min (m)", "max (m)", title=f"{len(info['axes'])} axes")
     for a in info["axes"]:
-        t.add_row(a["name"], ", ".join(a["moves"]), a["on"], f"{a['min']:g}", f"{a['max']:g}")
+        t.add_row(escape(a["name"]), escape(", ".join(a["moves"])), escape(a["on"]),
+                  f"{a['min']:g}", f"{a['max']:g}")
     con.print(t)
     con.print(f"degrees of freedom: {info['dof']}")
+    how = {"combinations": "every combination of the axes' ends",
+           "each axis": "each axis at both ends, the others at home",
+           "home": "the home pose (no axes)"}[info["poses_checked"]]
+    bad = [p for p in poses if p["problems"] or p["mechanisms"]]
+    con.print(f"poses checked: {len(poses)} ({how}); "
+              + (f"{len(bad)} with problems" if bad else "all hold together"))
+    for p in bad:
+        where = _pose_text(p["pose"])
+        for text in p["problems"]:
+            con.print(f"[red]at {escape(where)}:[/red] {escape(text)}")
+        for text in p["mechanisms"]:
+            con.print(f"[yellow]mechanism at {escape(where)}:[/yellow] {escape(text)}")
     return 0
+
+
+def _pose_text(pose: dict[str, float]) -> str:
+    return ", ".join(f"{k} = {v:g} m" for k, v in pose.items()) or "home"
 
 
 def cmd_modes(args) -> int:
     from .analysis.operating import system_at
 
     stiffness, gravity, loads = operating_inputs(args)
-    model = _model(args.model)
+    pose = parse_pose(args.pose)
+    model, _ = _model(args.model)
     structure = prepare(model)
-    placement = place(structure, parse_pose(args.pose))
+    placement = place(structure, pose)
     result = modal(system_at(structure, placement, stiffness, gravity, loads), n=args.n)
     info = modal_summary(result)
     if args.json:
         print(json.dumps(info, indent=2))
         return 0
     from rich.console import Console
+    from rich.markup import escape
     from rich.table import Table
 
     con = Console()
-    pose = ", ".join(f"{k} = {v:g} m" for k, v in info["pose"].items()) or "no axes"
+    where = _pose_text(info["pose"]) if info["pose"] else "no axes"
     t = Table("mode", "frequency (Hz)", "label",
-              title=f"{model.name}: modes at {pose} ({info['dof']} DOF, {info['solver']})")
+              title=escape(f"{model.name}: modes at {where} ({info['dof']} DOF, "
+                           f"{info['solver']})"))
     for m in info["modes"]:
-        t.add_row(str(m["index"]), f"{m['frequency_hz']:.2f}", m["label"])
+        t.add_row(str(m["index"]), f"{m['frequency_hz']:.2f}", escape(m["label"]))
     con.print(t)
-    for s in info["mechanisms"]:
-        con.print(f"[yellow]mechanism:[/yellow] {s}")
+    for text in info["mechanisms"]:
+        con.print(f"[yellow]mechanism:[/yellow] {escape(text)}")
     return 0
 
 
 def cmd_sweep(args) -> int:
     from .analysis.operating import Stiffness
-    from .analysis.sweep import grid, sweep
+    from .analysis.sweep import grid
+    from .io.atomic import OutputError
+    from .io.outdir import check_folder, write_folder
+    from .io.sweep_output import sweep_files, sweep_json
 
-    if args.out and Path(args.out).exists() and not Path(args.out).is_dir():
-        raise UsageError(f"--out: {args.out!r} exists and is not a folder")
-    model = _model(args.model)
-    axes = dict(parse_axis(a) for a in args.axis or [])
+    if args.out is not None:
+        try:  # before any work: an --out that cannot be written fails at once
+            check_folder(args.out)
+        except OutputError as exc:
+            raise OutputError(f"--out: {exc}") from None
+    jobs = worker_count(args.jobs)
+    axes = sweep_axes(args.axis or [])
+    stiffness, gravity, loads = operating_inputs(args)
+    model, _ = _model(args.model)
     if not axes:
         if args.model is None:
             axes = {"X": np.linspace(-0.4, 0.4, 41)}  # paper 000's saddle positions
@@ -157,31 +278,31 @@ def cmd_sweep(args) -> int:
             axes = {a.name: np.linspace(a.min, a.max, 21)}
         else:
             raise UsageError("the model has no axes to sweep")
-    stiffness, gravity, loads = operating_inputs(args)
     poses = grid(axes)
-    if args.jobs < 1:
-        raise UsageError(f"--jobs must be >= 1, got {args.jobs}")
-    result = _run_sweep(model, poses, args, stiffness, loads, gravity, quiet=args.json)
-    ideal = None
-    if args.out and stiffness is Stiffness.LOAD:
-        ideal = sweep(model, poses, n=args.n, stiffness=Stiffness.IDEAL, loads=loads,
-                      gravity=gravity, jobs=args.jobs)
+    compare_ideal = bool(args.out) and stiffness is Stiffness.LOAD
+    result = _run_sweep(model, poses, dict(
+        n=args.n, stiffness=stiffness, loads=loads, gravity=gravity, jobs=jobs,
+        compare_ideal=compare_ideal), quiet=args.json)
+    for text in result.warnings:
+        warn(text)
+    written = []
     if args.out:
-        files = write_sweep(args.out, result, ideal)
-    info = sweep_json(result)
+        try:
+            written = write_folder(args.out, sweep_files(result))
+        except OutputError as exc:
+            raise OutputError(f"--out: {exc}") from None
     if args.json:
-        print(json.dumps(info))
+        print(json.dumps(sweep_json(result)))
         return 0
     _print_sweep(result)
     if args.out:
-        print(f"wrote {len(files)} files to {args.out}: {', '.join(files)}")
+        print(f"wrote {len(written)} files to {args.out}: {', '.join(written)}")
     return 0
 
 
-def _run_sweep(model, poses, args, stiffness, loads, gravity, quiet):
+def _run_sweep(model, poses, kw: dict, quiet: bool):
     from .analysis.sweep import sweep
 
-    kw = dict(n=args.n, stiffness=stiffness, loads=loads, gravity=gravity, jobs=args.jobs)
     if quiet or not sys.stderr.isatty():
         return sweep(model, poses, **kw)
     from rich.progress import Progress
@@ -189,36 +310,6 @@ def _run_sweep(model, poses, args, stiffness, loads, gravity, quiet):
     with Progress(transient=True) as bar:
         task = bar.add_task(f"{len(poses)} poses", total=len(poses))
         return sweep(model, poses, progress=lambda k: bar.update(task, completed=k), **kw)
-
-
-def write_sweep(out: str, result, ideal=None) -> list[str]:
-    """CSV tables, JSON and PNG figures of a sweep in folder ``out`` (each file atomic)."""
-    from .io.atomic import write_bytes
-    from .io.sweep_output import frequencies_csv, joints_csv, labels_csv
-    from .report import sweep_plots as sp
-
-    folder = Path(out)
-    if folder.exists() and not folder.is_dir():
-        raise UsageError(f"--out: {out!r} exists and is not a folder")
-    # render everything first, so that a failure writes nothing
-    files = {
-        "frequencies.csv": frequencies_csv(result).encode(),
-        "mode_labels.csv": labels_csv(result).encode(),
-        "joints.csv": joints_csv(result).encode(),
-        "sweep.json": json.dumps(sweep_json(result), indent=1).encode(),
-        "carriage_loads.png": sp.png_bytes(sp.carriage_loads_figure(result)),
-        "carriage_stiffness.png": sp.png_bytes(sp.carriage_stiffness_figure(result)),
-        "frequencies.png": sp.png_bytes(sp.frequency_figure(result, ideal)),
-    }
-    if ideal is not None:
-        files["frequencies_ideal.csv"] = frequencies_csv(ideal).encode()
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise UsageError(f"--out: cannot create folder {out!r}: {exc.strerror}") from None
-    for name, data in files.items():
-        write_bytes(folder / name, data)
-    return list(files)
 
 
 def _print_sweep(result) -> None:
@@ -295,12 +386,16 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = _parser().parse_args(argv)
+    """Run one command; exit code 0, 2 for invalid input (MachdynError), 130 on Ctrl-C."""
     try:
+        args = _parser().parse_args(argv)
         return args.func(args)
     except MachdynError as exc:
         print(f"machdyn: error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("machdyn: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -1,0 +1,70 @@
+"""``machdyn check`` at the ends of the travel: does the machine hold together everywhere?
+
+Loading a model checks it at the home pose; whether every carriage, nut and joint stays on
+its body, and whether anything is free to move (a mechanism), depends on the pose. This
+module places the machine at the ends of every axis' travel and reports both, as plain data.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+from ..errors import MachdynError
+from ..model.core import Model
+from ..placement import place
+from ..structure import Structure, prepare
+from ..system import assemble
+from .modal import modal
+
+#: At most this many poses: every combination of the axes' ends (2**6 = 64 for six axes);
+#: with more axes, each axis at its two ends with the others at home.
+MAX_POSES = 64
+#: Modes looked at for mechanisms.
+MECHANISM_MODES = 12
+
+
+def end_poses(model: Model, max_poses: int = MAX_POSES) -> tuple[list[dict[str, float]], str]:
+    """The poses to check and how they were chosen (``"combinations"``, ``"each axis"`` or
+    ``"home"`` when the model has no axes)."""
+    ends = [(a.name, sorted({float(a.min), float(a.max)})) for a in model.axes]
+    if not ends:
+        return [{}], "home"
+    count = 1
+    for _, values in ends:
+        count *= len(values)
+    if count <= max_poses:
+        names = [n for n, _ in ends]
+        return ([dict(zip(names, combo)) for combo in itertools.product(*(v for _, v in ends))],
+                "combinations")
+    return [{name: v} for name, values in ends for v in values], "each axis"
+
+
+def mechanisms_at(structure: Structure, placement) -> list[str]:
+    """Free motions (mechanisms) of the structure at a placement, in words."""
+    system = assemble(structure, placement)
+    if system.n_free == 0:
+        return []
+    return list(modal(system, n=min(MECHANISM_MODES, system.n_free), label=False).mechanisms)
+
+
+def check_poses(model: Model, structure: Structure | None = None,
+                max_poses: int = MAX_POSES) -> list[dict]:
+    """Place ``model`` at the ends of its travel (:func:`end_poses`) and report per pose.
+
+    Each entry is ``{"pose": {axis: m}, "problems": [str], "mechanisms": [str]}``:
+    ``problems`` are the reasons the machine cannot be placed there (a carriage, nut, joint
+    or point off its body, a nut beyond its shaft), ``mechanisms`` the motions nothing holds.
+    Never raises for those; they are the report.
+    """
+    structure = structure or prepare(model)
+    report = []
+    for pose in end_poses(model, max_poses)[0]:
+        entry: dict = {"pose": dict(pose), "problems": [], "mechanisms": []}
+        try:
+            placement = place(structure, pose)
+            entry["pose"] = dict(placement.pose)
+            entry["mechanisms"] = mechanisms_at(structure, placement)
+        except MachdynError as exc:
+            entry["problems"].append(str(exc))
+        report.append(entry)
+    return report
