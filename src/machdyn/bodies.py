@@ -154,6 +154,9 @@ class BeamPart:
         t = element_transform(self.frame)
         t.flags.writeable = False
         object.__setattr__(self, "_transform", t)
+        c = self.section.shape_coefficients(self.element_length)
+        c.flags.writeable = False
+        object.__setattr__(self, "_coefficients", c)
 
     def element_dofs(self, e: int) -> np.ndarray:
         return np.arange(self.start + 6 * e, self.start + 6 * e + 12)
@@ -200,7 +203,8 @@ class BeamPart:
                 out[e] = hit
                 continue
             local = np.asarray([positions[k] for k in ks]) - e * self.element_length
-            out[e] = (ks, interior_blocks(self.section, self.element_length, local))
+            out[e] = (ks, interior_blocks(self.section, self.element_length, local,
+                                          self._coefficients))
         return out
 
     def interior_at(self, offsets: dict):

@@ -67,6 +67,15 @@ def held_rows(k: np.ndarray, reference: np.ndarray, ell: float) -> np.ndarray:
     return sel.T * d[None, :]  # rows act on delta (m, rad): v . D delta
 
 
+def held_count(k: np.ndarray, reference: np.ndarray, ell: float) -> int:
+    """How many relative motions a joint holds at tangent ``k`` (see :func:`held_rows`)."""
+    d = np.array([1.0, 1.0, 1.0, 1 / ell, 1 / ell, 1 / ell])
+    lam = np.linalg.eigvalsh(d[:, None] * (0.5 * (k + k.T)) * d[None, :])
+    ref = np.linalg.eigvalsh(d[:, None] * (0.5 * (reference + reference.T)) * d[None, :])
+    scale = max(float(np.abs(ref).max()), float(np.abs(lam).max()))
+    return int(np.sum(lam > JOINT_RANK * scale)) if scale > 0 else 0
+
+
 def constraint_rows(system, tangents=None) -> np.ndarray:
     """Rows (nr, 6 n_bodies) that a free motion (in rigid coordinates) must satisfy."""
     st, pl = system.structure, system.placement

@@ -70,6 +70,13 @@ class Connection:
     length: float = 0.0
     sense: float = 1.0
 
+    @property
+    def block_index(self) -> tuple[np.ndarray, np.ndarray]:
+        """Row and column indices of the (k, k) block ``B' K B`` in the global matrices."""
+        k = self.dofs.size
+        i = np.arange(k * k)
+        return self.dofs[i // k], self.dofs[i % k]
+
 
 @dataclass(frozen=True)
 class Constraint:

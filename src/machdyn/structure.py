@@ -144,11 +144,13 @@ class Structure:
 
     def translation_field(self, direction: np.ndarray) -> np.ndarray:
         """Global DOF vector of a uniform translation ``direction`` of every body."""
-        u = np.zeros(self.n_dof)
-        d = np.asarray(direction, float)
-        for p in self.parts.values():
-            u[p.start:p.stop] = p.rigid_basis()[:, :3] @ d
-        return u
+        return self.translations @ np.asarray(direction, float)
+
+    @property
+    def translations(self) -> np.ndarray:
+        """(n_dof, 3): the uniform unit translations X, Y, Z of every body (each DOF belongs
+        to one body, whose first three rigid coordinates are its translations)."""
+        return self.rigid_coordinates.reshape(self.n_dof, -1, 6)[:, :, :3].sum(axis=1)
 
     @property
     def bubble_dofs(self) -> np.ndarray:

@@ -87,9 +87,9 @@ def joint_triplets(conns, tangents):
     """``(rows, cols, vals)`` of ``B' K_t B`` of every connection."""
     rows, cols, vals = [], [], []
     for c, kt in zip(conns, tangents):
-        n = c.dofs.size
-        if n:
-            rows.append(np.repeat(c.dofs, n)), cols.append(np.tile(c.dofs, n))
+        if c.dofs.size:
+            r, cc = c.block_index
+            rows.append(r), cols.append(cc)
             vals.append((c.B.T @ kt @ c.B).ravel())
     if not rows:
         empty = np.zeros(0, dtype=int)

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg as la
+from scipy.linalg import lapack
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
@@ -74,6 +75,17 @@ def _hold(kr, massless_r):
     return kr + (sp.csr_matrix(add) if sp.issparse(kr) else add)
 
 
+def _largest(a: np.ndarray, b: np.ndarray, n: int):
+    """The ``n`` largest eigenpairs of ``a x = mu b x`` (LAPACK dsygvx, ascending), or
+    ``(None, None)`` when ``b`` is not positive definite."""
+    size = a.shape[0]
+    mu, vec, found, _, info = lapack.dsygvx(a, b, itype=1, jobz="V", range="I", uplo="L",
+                                            il=size - n + 1, iu=size)
+    if info != 0 or found != n:
+        return None, None
+    return mu[:n], vec[:, :n]
+
+
 def eigensolve(kr, mr, n: int, rigid_r: np.ndarray) -> tuple[np.ndarray, np.ndarray, str]:
     """Lowest ``n`` elastic eigenpairs of ``kr x = lam mr x``, the M-orthonormal free
     motions ``rigid_r`` (reduced space) deflated. Dense: LAPACK on the inverse form;
@@ -102,15 +114,17 @@ def eigensolve(kr, mr, n: int, rigid_r: np.ndarray) -> tuple[np.ndarray, np.ndar
         mn = m @ rigid_r
         a = m - mn @ mn.T
     b = k + s * m if s else k
-    try:
-        mu, vec = la.eigh(a, b, subset_by_index=[size - n, size - 1], check_finite=False)
-    except la.LinAlgError:
+    mu, vec = _largest(a, b, n)
+    if mu is None:
         if s:
-            raise
+            raise la.LinAlgError("K + s M is not positive definite")
         s = _shift(k, m)  # K is not numerically positive definite: shift
-        mu, vec = la.eigh(a, k + s * m, subset_by_index=[size - n, size - 1],
-                          check_finite=False)
+        mu, vec = _largest(a, k + s * m, n)
+        if mu is None:
+            raise la.LinAlgError("K + s M is not positive definite")
     mu, vec = mu[::-1], vec[:, ::-1]
+    keep = mu > 0  # DOF without mass (a point on a node's dummy bubble) are no modes
+    mu, vec = mu[keep], vec[:, keep]
     lam = 1.0 / mu - s
     vec = vec / np.sqrt(np.einsum("ij,ij->j", vec, m @ vec))
     return lam, vec, "dense (LAPACK, inverse form)"

@@ -267,13 +267,13 @@ def _known_free(structure: Structure, conns, op: OperatingPoint):
     none with every load-dependent joint holding what its reference holds, and each such
     joint still holds as many motions at its tangent (a tangent never holds a motion its
     reference does not: its balls are a subset of the reference's). Else None (unknown)."""
-    from ..mechanism import FreeMotions, held_rows
+    from ..mechanism import FreeMotions, held_count
 
     ell = structure.length_scale
     for i in op.nonlinear:
         c = conns[i]
-        held = held_rows(op.joints[i].stiffness, c.law.reference_stiffness(), ell)
-        if held.shape[0] != structure.held[c.joint].shape[0]:
+        held = held_count(op.joints[i].stiffness, c.law.reference_stiffness(), ell)
+        if held != structure.held[c.joint].shape[0]:
             return None
     return FreeMotions(np.zeros((structure.n_dof, 0)), op.free.massless, ())
 

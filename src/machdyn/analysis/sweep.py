@@ -191,13 +191,13 @@ def blas_threads(structure: Structure):
 
 def _evaluate(structure: Structure, poses: list[dict[str, float]], options: PoseOptions,
               progress=None) -> list[PoseResult]:
+    """Every pose in order, under the caller's BLAS setting."""
     out = []
-    with blas_threads(structure):
-        for p in poses:
-            out.append(evaluate_pose(structure, p, options.n_solve, options.stiffness,
-                                     options.gravity, options.loads, options.compare_ideal))
-            if progress:
-                progress(len(out))
+    for p in poses:
+        out.append(evaluate_pose(structure, p, options.n_solve, options.stiffness,
+                                 options.gravity, options.loads, options.compare_ideal))
+        if progress:
+            progress(len(out))
     return out
 
 
@@ -208,7 +208,9 @@ def evaluate_poses(model: Model, poses: list[dict[str, float]],
     Pure: it prepares its own structure (fast) and keeps nothing, so any map-like engine
     can run it, anywhere. Small dense systems run on one BLAS thread (see
     :func:`blas_threads`)."""
-    return _evaluate(prepare(model), poses, options)
+    structure = prepare(model)
+    with blas_threads(structure):
+        return _evaluate(structure, poses, options)
 
 
 def _evaluate_task(task: tuple) -> list[PoseResult]:

@@ -205,9 +205,9 @@ class _Element:
     """What one call of :func:`interior_blocks` needs of a section, each length computed
     once: shape polynomials and sub-element matrices."""
 
-    def __init__(self, sec: Section):
+    def __init__(self, sec: Section, known: dict | None = None):
         self.sec = sec
-        self._coef: dict[float, np.ndarray] = {}
+        self._coef: dict[float, np.ndarray] = dict(known or {})
         self._k: dict[float, np.ndarray] = {}
 
     def coef(self, length: float) -> np.ndarray:
@@ -272,9 +272,10 @@ def _bubble_at(el: _Element, h: float, p: float, x: np.ndarray) -> np.ndarray:
 MERGE_TOLERANCE = 1e-9
 
 
-def interior_blocks(sec: Section, h: float, points) -> InteriorBlocks:
+def interior_blocks(sec: Section, h: float, points, coefficients=None) -> InteriorBlocks:
     """Bubble blocks of an element of length ``h`` (m) with attachments at ``points`` (m
-    from the element's first node, each in ``[0, h]``).
+    from the element's first node, each in ``[0, h]``). ``coefficients`` may pass
+    ``sec.shape_coefficients(h)`` when already known.
 
     A point on a node, or within ``MERGE_TOLERANCE * h`` of an earlier point, gets no bubble
     of its own (its columns stay zero, its stiffness the identity and its mass zero); its
@@ -290,7 +291,7 @@ def interior_blocks(sec: Section, h: float, points) -> InteriorBlocks:
         if NODE_TOLERANCE * h < p[i] < h - NODE_TOLERANCE * h and not any(
                 abs(p[i] - p[j]) <= MERGE_TOLERANCE * h for j in act):
             act.append(int(i))
-    el = _Element(sec)
+    el = _Element(sec, None if coefficients is None else {h: coefficients})
     scale = {i: _scaling(_compliance(el, p[i], h - p[i])) for i in act}
     rest = [i for i in range(m) if i not in act]
     # every basis function's local motion at the split nodes and at the other points

@@ -17,9 +17,13 @@ def skew(r: np.ndarray) -> np.ndarray:
 
 def offset_transform(r: np.ndarray) -> np.ndarray:
     """6x6 map from a node's motion to the motion of a point at offset ``r`` (m)."""
-    t = np.eye(6)
-    t[:3, 3:] = -skew(r)
-    return t
+    x, y, z = float(r[0]), float(r[1]), float(r[2])
+    return np.array([[1.0, 0.0, 0.0, 0.0, z, -y],
+                     [0.0, 1.0, 0.0, -z, 0.0, x],
+                     [0.0, 0.0, 1.0, y, -x, 0.0],
+                     [0.0, 0.0, 0.0, 1.0, 0.0, 0.0],
+                     [0.0, 0.0, 0.0, 0.0, 1.0, 0.0],
+                     [0.0, 0.0, 0.0, 0.0, 0.0, 1.0]])
 
 
 def rigid_mass(mass: float, inertia_com: np.ndarray, r_com: np.ndarray | None = None) -> np.ndarray:
