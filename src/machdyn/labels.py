@@ -101,6 +101,22 @@ def _gyration2(structure: Structure, b: BeamPart) -> float:
     return (body.section.Iy + body.section.Iz) / body.section.A
 
 
+def label_modes(structure: Structure, shapes: np.ndarray, omega2) -> tuple[str, ...]:
+    """:func:`label_mode` of every column of ``shapes`` (n_dof, k), eigenvalues ``omega2``
+    (k,): the kinetic energies of all bodies and modes at once."""
+    blocks = list(structure.body_blocks.values())
+    if shapes.shape[1] == 0:
+        return ()
+    energy = np.array([np.einsum("ij,ij->j", shapes[b.start:b.stop],
+                                 b.M @ shapes[b.start:b.stop]) for b in blocks])
+    out = []
+    for k, i in enumerate(np.argmax(energy, axis=0)):
+        b = blocks[int(i)]
+        out.append(f"{b.name}: "
+                   f"{dominant_motion(structure, b.name, shapes[b.start:b.stop, k], omega2[k])}")
+    return tuple(out)
+
+
 def label_mode(structure: Structure, phi: np.ndarray, omega2: float) -> str:
     """``"<body>: <motion>"`` for the body with the largest kinetic energy in ``phi``.
 

@@ -67,13 +67,19 @@ def held_rows(k: np.ndarray, reference: np.ndarray, ell: float) -> np.ndarray:
     return sel.T * d[None, :]  # rows act on delta (m, rad): v . D delta
 
 
-def held_count(k: np.ndarray, reference: np.ndarray, ell: float) -> int:
-    """How many relative motions a joint holds at tangent ``k`` (see :func:`held_rows`)."""
+def held_count(k: np.ndarray, reference_scale: float, ell: float) -> int:
+    """How many relative motions a joint holds at tangent ``k`` (see :func:`held_rows`);
+    ``reference_scale`` is :func:`stiffness_scale` of its reference stiffness."""
     d = np.array([1.0, 1.0, 1.0, 1 / ell, 1 / ell, 1 / ell])
     lam = np.linalg.eigvalsh(d[:, None] * (0.5 * (k + k.T)) * d[None, :])
-    ref = np.linalg.eigvalsh(d[:, None] * (0.5 * (reference + reference.T)) * d[None, :])
-    scale = max(float(np.abs(ref).max()), float(np.abs(lam).max()))
+    scale = max(reference_scale, float(np.abs(lam).max()))
     return int(np.sum(lam > JOINT_RANK * scale)) if scale > 0 else 0
+
+
+def stiffness_scale(k: np.ndarray, ell: float) -> float:
+    """The largest eigenvalue of a joint stiffness with rotations scaled to lengths."""
+    d = np.array([1.0, 1.0, 1.0, 1 / ell, 1 / ell, 1 / ell])
+    return float(np.abs(np.linalg.eigvalsh(d[:, None] * (0.5 * (k + k.T)) * d[None, :])).max())
 
 
 def constraint_rows(system, tangents=None) -> np.ndarray:
@@ -93,7 +99,8 @@ def constraint_rows(system, tangents=None) -> np.ndarray:
         if held is None:
             held = held_rows(kt, ref, ell)
         if held.size:
-            rows.append(held @ (c.B @ r[c.dofs]))
+            br = st.static_rigid.get(c.key)  # B @ r[dofs] of couplings no axis moves
+            rows.append(held @ (c.B @ r[c.dofs] if br is None else br))
     for c in list(st.static_constraints) + list(pl.constraints):
         rows.append(c.C @ r[c.dofs])
     if not rows:

@@ -13,7 +13,7 @@ matrices and the bubbles' mass coupling only: the mesh and the DOF count never c
 from __future__ import annotations
 
 import enum
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -69,13 +69,15 @@ class Connection:
     position: np.ndarray
     length: float = 0.0
     sense: float = 1.0
+    #: the joint element's name in the structure: ``("joint", joint, carriage)``
+    key: tuple = ()
+    #: row and column indices of its (k, k) block ``B' K B`` in the global matrices
+    block_index: tuple = field(init=False, repr=False, compare=False)
 
-    @property
-    def block_index(self) -> tuple[np.ndarray, np.ndarray]:
-        """Row and column indices of the (k, k) block ``B' K B`` in the global matrices."""
+    def __post_init__(self):
         k = self.dofs.size
         i = np.arange(k * k)
-        return self.dofs[i // k], self.dofs[i % k]
+        object.__setattr__(self, "block_index", (self.dofs[i // k], self.dofs[i % k]))
 
 
 @dataclass(frozen=True)
@@ -307,7 +309,8 @@ def place(structure: Structure, pose: dict[str, float] | None = None) -> Placeme
             dofs, bm = hit
             name = key[2] or j.name
             if kind is not ConnectionKind.SCREW:
-                conns.append(Connection(name, j.name, kind, dofs, bm, fr, j.law, pb))
+                conns.append(Connection(name, j.name, kind, dofs, bm, fr, j.law, pb,
+                                        key=key))
                 continue
             along = float((pb - pa) @ fr[0])
             try:
@@ -316,7 +319,7 @@ def place(structure: Structure, pose: dict[str, float] | None = None) -> Placeme
                 raise PoseError(f"ball screw {j.name!r} at pose {pose}: the nut is "
                                 f"{abs(along):.6g} m from the bearing: {exc}") from None
             conns.append(Connection(name, j.name, kind, dofs, bm, fr, law, pb, abs(along),
-                                    1.0 if along >= 0 else -1.0))
+                                    1.0 if along >= 0 else -1.0, key))
     points = {pt.name: attach(structure, pt.body, np.asarray(pt.at, float) + off[pt.body],
                               off[pt.body], f"point {pt.name!r}", ("point", pt.name), interior)
               for pt in model.points}

@@ -126,11 +126,15 @@ class Structure:
     rigid_coordinates: np.ndarray = field(default=None, repr=False)
     #: rows (joint frame) of the motions each joint's law holds by its reference stiffness
     held: dict = field(default_factory=dict, repr=False)
+    held_scale: dict = field(default_factory=dict, repr=False)
     #: ``(dofs, B)`` of the joint elements whose two attachments never change with the pose
     #: (each point fixed on its body, outside elements that moving attachments visit)
     static_couplings: dict = field(default_factory=dict, repr=False)
     #: every joint's frame (rows e1, e2, e3)
     frames: dict = field(default_factory=dict, repr=False)
+    #: ``B @ rigid_coordinates[dofs]`` of the static couplings: their rows in mechanism
+    #: checks, the same at every pose
+    static_rigid: dict = field(default_factory=dict, repr=False)
     #: each body's own blocks and rigid fit, for words about motions (labels.BodyBlocks)
     body_blocks: dict = field(default_factory=dict, repr=False)
 
@@ -162,10 +166,10 @@ class Structure:
 def to_matrix(rows, cols, vals, n: int, dense: bool):
     """One assembly sink for triplets: a dense array or a CSR matrix (duplicates add)."""
     if dense:
-        out = np.zeros(n * n)
-        if len(vals):
-            np.add.at(out, np.asarray(rows) * n + np.asarray(cols), vals)
-        return out.reshape(n, n)
+        if not len(vals):
+            return np.zeros((n, n))
+        flat = np.asarray(rows) * n + np.asarray(cols)
+        return np.bincount(flat, weights=vals, minlength=n * n).reshape(n, n)
     return sp.coo_matrix((vals, (rows, cols)), shape=(n, n)).tocsr()
 
 
@@ -239,11 +243,13 @@ def _with_static_couplings(structure: Structure) -> Structure:
         found = couplings_at(structure, off, interior_at(structure, off), static)
     except Exception:  # noqa: BLE001 - off the body at home: placement reports it per pose
         return structure
-    return dataclasses.replace(structure, static_couplings=found)
+    r = structure.rigid_coordinates
+    rigid = {k: b @ r[d] for k, (d, b) in found.items() if d.size}
+    return dataclasses.replace(structure, static_couplings=found, static_rigid=rigid)
 
 
 def _with_mechanism_data(structure: Structure) -> Structure:
-    from .mechanism import held_rows
+    from .mechanism import held_rows, stiffness_scale
 
     parts = structure.parts
     pts = np.vstack([p.nodes for p in parts.values()]) if parts else np.zeros((1, 3))
@@ -253,14 +259,16 @@ def _with_mechanism_data(structure: Structure) -> Structure:
     for i, p in enumerate(parts.values()):
         r[p.start:p.stop, 6 * i:6 * i + 6] = p.rigid_basis() * scale
     r.flags.writeable = False
-    held = {}
+    held, scale = {}, {}
     for j in structure.model.joints:
         if isinstance(j, BallScrewJoint):  # a screw holds its axis only
             held[j.name] = np.eye(6)[:1]
         elif isinstance(j, (SpringJoint, LinearGuide)):
             ref = j.law.reference_stiffness()
             held[j.name] = held_rows(ref, ref, ell)
-    return dataclasses.replace(structure, length_scale=ell, rigid_coordinates=r, held=held)
+            scale[j.name] = stiffness_scale(ref, ell)
+    return dataclasses.replace(structure, length_scale=ell, rigid_coordinates=r, held=held,
+                               held_scale=scale)
 
 
 def _with_static_constraints(structure: Structure) -> Structure:

@@ -104,10 +104,9 @@ def add_triplets(base, rows, cols, vals):
             return base.copy()
         n = base.shape[0]
         return (base + to_matrix(rows, cols, vals, n, False)).tocsr()
-    out = base.copy()
-    if len(vals):
-        np.add.at(out.reshape(-1), np.asarray(rows) * base.shape[0] + np.asarray(cols), vals)
-    return out
+    if not len(vals):
+        return base.copy()
+    return base + to_matrix(rows, cols, vals, base.shape[0], True)
 
 
 def add_joints(k_base, conns, tangents):

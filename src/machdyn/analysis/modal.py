@@ -16,12 +16,12 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg as la
-from scipy.linalg import lapack
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from scipy.linalg import lapack
 
 from ..errors import MachdynError
-from ..labels import label_mode
+from ..labels import label_modes
 from ..mechanism import FreeMotions, free_motions
 from ..system import System
 
@@ -181,8 +181,8 @@ def modal(system: System, n: int = 10, label: bool = True,
     lam = np.concatenate([np.zeros(n_rigid), lam])
     rigid = np.arange(lam.size) < n_rigid
     st = system.structure
-    labels = tuple("rigid-body motion" if r else label_mode(st, shapes[:, i], lam[i])
-                   for i, r in enumerate(rigid)) if label else ()
+    labels = ("rigid-body motion",) * n_rigid + label_modes(
+        st, shapes[:, n_rigid:], lam[n_rigid:]) if label else ()
     freq = np.sqrt(np.clip(lam, 0.0, None)) / (2 * np.pi)
     warnings = conditioning_warnings(system) if (label if check is None else check) else ()
     return ModalResult(system.placement.pose, freq, shapes, labels, rigid, free.sentences,

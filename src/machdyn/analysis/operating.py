@@ -135,7 +135,8 @@ START_FRACTION = 1e-2
 
 def _newton_tangent(c: Connection, k: np.ndarray) -> np.ndarray:
     ref = c.law.reference_stiffness()
-    return ref if np.linalg.norm(k) < START_FRACTION * np.linalg.norm(ref) else k
+    small = np.abs(k).sum() < START_FRACTION * np.abs(ref).sum()
+    return ref if small else k
 
 
 def operating_point(structure: Structure, placement: Placement, gravity=None,
@@ -157,7 +158,9 @@ def operating_point(structure: Structure, placement: Placement, gravity=None,
     """
     conns = placement.connections
     ideal = stiffness is Stiffness.IDEAL
-    tangent0 = [connection_tangent(c) for c in conns]
+    # a linear law's tangent is its reference stiffness; load-dependent ones at zero motion
+    tangent0 = [c.law.reference_stiffness() if c.law.linear else connection_tangent(c)
+                for c in conns]
     linear = [ideal or c.law.linear for c in conns]
     nl = [i for i, lin in enumerate(linear) if not lin]
     # the linear joints once; per Newton step only the load-dependent ones
@@ -272,8 +275,8 @@ def _known_free(structure: Structure, conns, op: OperatingPoint):
     ell = structure.length_scale
     for i in op.nonlinear:
         c = conns[i]
-        held = held_count(op.joints[i].stiffness, c.law.reference_stiffness(), ell)
-        if held != structure.held[c.joint].shape[0]:
+        rows, scale = structure.held[c.joint], structure.held_scale[c.joint]
+        if held_count(op.joints[i].stiffness, scale, ell) != rows.shape[0]:
             return None
     return FreeMotions(np.zeros((structure.n_dof, 0)), op.free.massless, ())
 

@@ -8,6 +8,7 @@ import numpy as np
 import scipy.linalg as la
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from scipy.linalg import lapack
 
 from ..errors import MachdynError, MechanismError
 from ..placement import Placement
@@ -61,7 +62,10 @@ class Factorised:
         self._cho = self._lu_dense = self._lu = None
         try:
             if self.dense:
-                self._cho = la.cho_factor(kr, check_finite=False)
+                c, info = lapack.dpotrf(kr, lower=True)
+                if info != 0:
+                    raise la.LinAlgError("not positive definite")
+                self._cho = c
             else:
                 self._lu = spla.splu(kr.tocsc())
         except (la.LinAlgError, RuntimeError):
@@ -76,7 +80,7 @@ class Factorised:
         if self._lu is not None:
             x = self._lu.solve(b)
         elif self._cho is not None:
-            x = la.cho_solve(self._cho, b, check_finite=False)
+            x, _ = lapack.dpotrs(self._cho, b, lower=True)
         else:
             x = la.lu_solve(self._lu_dense, b, check_finite=False)
         if not np.all(np.isfinite(x)):

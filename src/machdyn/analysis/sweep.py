@@ -23,7 +23,7 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from ..errors import MachdynError, MechanismError
-from ..labels import label_mode
+from ..labels import label_modes
 from ..model.core import Model
 from ..placement import check_pose, place
 from ..structure import Structure, prepare
@@ -521,7 +521,7 @@ def collect(axes: tuple[str, ...], structure: Structure, results: list[PoseResul
         len(results), len(axes))
     order, macs = order[:, :n], macs[:, :n]
     freq = np.array([r.frequency_hz[o] for r, o in zip(results, order)])
-    labels = tuple(tuple(label_mode(structure, r.shapes[:, i], r.omega2[i]) for i in o)
+    labels = tuple(label_modes(structure, r.shapes[:, o], r.omega2[o])
                    for r, o in zip(results, order))
     f_ideal = mac_ideal = None
     if compare_ideal and stiffness is Stiffness.IDEAL:  # the swept system is the ideal one

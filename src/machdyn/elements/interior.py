@@ -230,14 +230,27 @@ class _Element:
 _POWERS = np.arange(4.0)[None, :]
 
 
+_PLANES = np.array([_XY, _XZ])      # (2, 2): the DOF of the two bending planes
+_BARS = np.array([_AXIAL, _TORSION])
+
+
 def _compliance(el: _Element, a: float, b: float) -> np.ndarray:
     """Clamped–clamped compliance (6, 6, local) of an element at a point a from its start
     and b from its end: ``G = F_a (F_a + F_b)^-1 F_b``, with ``F`` the cantilever tip
-    compliances of the two parts (no large stiffness is ever formed)."""
-    fa = np.linalg.inv(el.stiffness(a)[6:, 6:])   # left part clamped at x = 0, tip at p
-    fb = np.linalg.inv(el.stiffness(b)[:6, :6])   # right part clamped at x = h, tip at p
-    g = fa @ np.linalg.solve(fa + fb, fb)
-    return 0.5 * (g + g.T)
+    compliances of the two parts (no large stiffness is ever formed). ``G`` is
+    block-diagonal: axial, torsion and the two bending planes, inverted block by block."""
+    ka = el.stiffness(a)[6:, 6:]   # left part clamped at x = 0, tip at p
+    kb = el.stiffness(b)[:6, :6]   # right part clamped at x = h, tip at p
+    g = np.zeros((6, 6))
+    fa = 1.0 / ka[_BARS, _BARS]
+    fb = 1.0 / kb[_BARS, _BARS]
+    g[_BARS, _BARS] = fa * fb / (fa + fb)
+    pa = np.linalg.inv(ka[_PLANES[:, :, None], _PLANES[:, None, :]])
+    pb = np.linalg.inv(kb[_PLANES[:, :, None], _PLANES[:, None, :]])
+    gp = pa @ np.linalg.solve(pa + pb, pb)
+    gp = 0.5 * (gp + np.swapaxes(gp, 1, 2))
+    g[_PLANES[:, :, None], _PLANES[:, None, :]] = gp
+    return g
 
 
 def _scaling(g: np.ndarray) -> np.ndarray:
@@ -267,6 +280,25 @@ def _bubble_at(el: _Element, h: float, p: float, x: np.ndarray) -> np.ndarray:
     return out
 
 
+def _one_point(el: _Element, h: float, p: float) -> InteriorBlocks:
+    """:func:`interior_blocks` for one interior point: the bubble is the identity at ``p``
+    and zero at the element's nodes, so the split element's matrices enter directly."""
+    a, b = p, h - p
+    s = _scaling(_compliance(el, a, b))
+    n_p = el.shape(h, np.array([p / h]))[0]  # (6, 12)
+    ma, mb = el.sec.mass(a), el.sec.mass(b)
+    # mass of the split element in [node 0 | node p | node h], column block of node p
+    col = (ma[:6, 6:], ma[6:, 6:] + mb[:6, :6], mb[6:, :6])
+    m_eb = np.empty((12, 6))
+    m_eb[:6] = col[0] + n_p[:, :6].T @ col[1]
+    m_eb[6:] = col[2] + n_p[:, 6:].T @ col[1]
+    field = np.empty((1, 6, 18))
+    field[0, :, :12] = n_p
+    field[0, :, 12:] = s
+    m_bb = s.T @ col[1] @ s
+    return InteriorBlocks(field, np.eye(6), m_eb @ s, 0.5 * (m_bb + m_bb.T))
+
+
 #: Points closer together than this fraction of the element length share one bubble (two
 #: bubbles at one point would be the same function twice).
 MERGE_TOLERANCE = 1e-9
@@ -292,6 +324,8 @@ def interior_blocks(sec: Section, h: float, points, coefficients=None) -> Interi
                 abs(p[i] - p[j]) <= MERGE_TOLERANCE * h for j in act):
             act.append(int(i))
     el = _Element(sec, None if coefficients is None else {h: coefficients})
+    if m == 1 and act:
+        return _one_point(el, h, float(p[0]))
     scale = {i: _scaling(_compliance(el, p[i], h - p[i])) for i in act}
     rest = [i for i in range(m) if i not in act]
     # every basis function's local motion at the split nodes and at the other points
