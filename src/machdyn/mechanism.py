@@ -111,6 +111,14 @@ def constraint_rows(system, tangents=None) -> np.ndarray:
     return a[keep] / n[keep, None]
 
 
+def _svd(a: np.ndarray):
+    """Singular values and all right singular vectors (the null space included) of ``a``;
+    a tall matrix is first reduced to its square R factor (same singular values)."""
+    if a.shape[0] > a.shape[1]:
+        a = la.qr(a, mode="r", check_finite=False)[0][: a.shape[1]]
+    return la.svd(a, full_matrices=True, check_finite=False)
+
+
 def free_motions(system, tangents=None) -> FreeMotions:
     """The free motions of ``system`` (at its tangents, or at ``tangents``), from the
     structure. See the module notes."""
@@ -119,7 +127,7 @@ def free_motions(system, tangents=None) -> FreeMotions:
     a = constraint_rows(system, tangents)
     ncol = r.shape[1]
     if a.shape[0]:
-        _, s, vt = la.svd(a, full_matrices=True)
+        _, s, vt = _svd(a)
         rank = int(np.sum(s > NULL_TOLERANCE))
         null = vt[rank:].T
     else:
@@ -136,7 +144,7 @@ def free_motions(system, tangents=None) -> FreeMotions:
     if massless_cols.any():
         # free motions inside the massless coordinates, and the rest (orthogonal to them)
         sub = null[~massless_cols]
-        _, s2, v2 = la.svd(sub, full_matrices=True)
+        _, s2, v2 = _svd(sub)
         rk = int(np.sum(s2 > NULL_TOLERANCE))
         inside = null @ v2[rk:].T
         null = null @ v2[:rk].T

@@ -97,7 +97,9 @@ def eigensolve(kr, mr, n: int, rigid_r: np.ndarray) -> tuple[np.ndarray, np.ndar
         return np.zeros(0), np.zeros((size, 0)), "none"
     s = 0.0 if r == 0 else _shift(kr, mr)
     if sp.issparse(kr) and n + r < size - 1:
-        sigma = -(s if s > 0 else _shift(kr, mr))
+        # shift-invert about 0 (K is positive definite without free motions), else just
+        # below 0: the shift only sets how fast ARPACK converges, not the accuracy
+        sigma = 0.0 if r == 0 else -1e-4 * s
         lam, vec = spla.eigsh(kr.tocsc(), k=n + r, M=mr.tocsc(), sigma=sigma, which="LM")
         if r:  # drop the r vectors in the span of the known free motions
             overlap = np.linalg.norm(rigid_r.T @ (mr @ vec), axis=0)
