@@ -157,6 +157,9 @@ class BeamPart:
         c = self.section.shape_coefficients(self.element_length)
         c.flags.writeable = False
         object.__setattr__(self, "_coefficients", c)
+        lam6t = np.zeros((6, 6))
+        lam6t[:3, :3] = lam6t[3:, 3:] = self.frame.T
+        object.__setattr__(self, "_lam6t", lam6t)
 
     def element_dofs(self, e: int) -> np.ndarray:
         return np.arange(self.start + 6 * e, self.start + 6 * e + 12)
@@ -233,9 +236,7 @@ class BeamPart:
         a slot, else through the shape functions of the element at its position."""
         s = self.position(point, offset, what)
         axis_point = self.nodes[0] + offset + s * self.frame[0]
-        lam6 = np.zeros((6, 6))
-        lam6[:3, :3] = lam6[3:, 3:] = self.frame
-        rigid = offset_transform(point - axis_point) @ lam6.T
+        rigid = offset_transform(point - axis_point) @ self._lam6t
         if slot is None:
             t = s / self.element_length
             k = round(t)
