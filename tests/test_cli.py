@@ -233,3 +233,21 @@ def test_sweep_asks_for_the_ideal_frequencies_only_for_out(capsys, tmp_path, mon
     assert main(["sweep", "--axis", "X=0,0.1", "--n", "2", "--jobs", "1", *extra]) == 130
     assert len(calls) == 1 and calls[0]["compare_ideal"] is compare
     assert calls[0]["jobs"] == 1 and calls[0]["n"] == 2
+
+
+def test_modes_warns_of_overloaded_carriages(capsys):
+    """300 kN down at the TCP loads two Y carriages beyond C = 95 kN: stderr says so and
+    the JSON lists it; without the force there is no warning."""
+    assert main(["modes", "--n", "2", "--json", "--force", "0,0,-300000"]) == 0
+    out = capsys.readouterr()
+    info = json.loads(out.out)
+    assert any("dynamic load rating C = 95000 N" in w for w in info["warnings"])
+    assert "machdyn: warning: carriage 'y_carriage_1'" in out.err
+    assert main(["modes", "--n", "2", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["warnings"] == []
+
+
+def test_broken_pipe_is_quiet():
+    proc = subprocess.run(f"{sys.executable} -m machdyn sweep --n 2 | head -1", shell=True,
+                          capture_output=True, text=True)
+    assert "Traceback" not in proc.stderr and proc.stdout.strip()

@@ -234,6 +234,8 @@ def cmd_modes(args) -> int:
     placement = place(structure, pose)
     result = modal(system_at(structure, placement, stiffness, gravity, loads), n=args.n)
     info = modal_summary(result)
+    for text in result.warnings:
+        warn(text)
     if args.json:
         print(json.dumps(info, indent=2))
         return 0
@@ -396,6 +398,11 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("machdyn: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # the reader went away (| head): stop quietly
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
 
 
 if __name__ == "__main__":  # pragma: no cover

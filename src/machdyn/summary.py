@@ -39,6 +39,7 @@ def modal_summary(result: ModalResult) -> dict:
         "dof": result.n_dof,
         "solver": result.solver,
         "mechanisms": list(result.mechanisms),
+        "warnings": list(result.warnings),
         "modes": [{"index": i + 1, "frequency_hz": float(f), "label": lab,
                    "rigid": bool(r)}
                   for i, (f, lab, r) in enumerate(zip(result.frequency_hz, result.labels,

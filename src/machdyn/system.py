@@ -45,6 +45,8 @@ class System:
     kept: np.ndarray | None = None
     #: the free motions at these tangents when already known (see mechanism.free_motions)
     free: object = None
+    #: what the stage that made this system noted (e.g. joints loaded beyond their rating)
+    warnings: tuple[str, ...] = ()
 
     @property
     def dense(self) -> bool:

@@ -14,7 +14,6 @@ from ..model.core import Model
 from ..placement import place
 from ..structure import Structure, prepare
 from ..system import assemble
-from .modal import modal
 
 #: At most this many poses: every combination of the axes' ends (2**6 = 64 for six axes);
 #: with more axes, each axis at its two ends with the others at home.
@@ -40,11 +39,16 @@ def end_poses(model: Model, max_poses: int = MAX_POSES) -> tuple[list[dict[str, 
 
 
 def mechanisms_at(structure: Structure, placement) -> list[str]:
-    """Free motions (mechanisms) of the structure at a placement, in words."""
+    """Free motions (mechanisms) of the structure at a placement, in words, with every
+    joint holding what it can hold (its law's reference stiffness: a carriage without
+    preload holds its load directions once loaded)."""
+    from ..mechanism import free_motions
+
     system = assemble(structure, placement)
     if system.n_free == 0:
         return []
-    return list(modal(system, n=min(MECHANISM_MODES, system.n_free), label=False).mechanisms)
+    refs = [c.law.reference_stiffness() for c in placement.connections]
+    return list(free_motions(system, refs).sentences)
 
 
 def check_poses(model: Model, structure: Structure | None = None,

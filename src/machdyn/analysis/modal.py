@@ -186,6 +186,7 @@ def modal(system: System, n: int = 10, label: bool = True,
     labels = ("rigid-body motion",) * n_rigid + label_modes(
         st, shapes[:, n_rigid:], lam[n_rigid:]) if label else ()
     freq = np.sqrt(np.clip(lam, 0.0, None)) / (2 * np.pi)
-    warnings = conditioning_warnings(system) if (label if check is None else check) else ()
+    warnings = system.warnings + (conditioning_warnings(system)
+                                  if (label if check is None else check) else ())
     return ModalResult(system.placement.pose, freq, shapes, labels, rigid, free.sentences,
                        system.n_dof, solver, warnings)

@@ -262,7 +262,7 @@ def linearised(structure: Structure, placement: Placement,
     k = add_joints(base.K, [conns[i] for i in op.nonlinear],
                    [op.joints[i].stiffness for i in op.nonlinear])
     return System(structure, placement, base.M, k, base.T, op.tangents, base.kept,
-                  _known_free(structure, conns, op)), op
+                  _known_free(structure, conns, op), op.warnings), op
 
 
 def _known_free(structure: Structure, conns, op: OperatingPoint):
