@@ -18,8 +18,6 @@ from ..system import assemble
 #: At most this many poses: every combination of the axes' ends (2**6 = 64 for six axes);
 #: with more axes, each axis at its two ends with the others at home.
 MAX_POSES = 64
-#: Modes looked at for mechanisms.
-MECHANISM_MODES = 12
 
 
 def end_poses(model: Model, max_poses: int = MAX_POSES) -> tuple[list[dict[str, float]], str]:
