@@ -311,8 +311,11 @@ def validate(model: Model) -> None:
                     "inertia is zero about one axis only; give a full tensor, or zero for a "
                     "point mass", p + ("inertia",))
         elif isinstance(b, BeamBody):
-            if _vec(b.start, "start", p + ("start",)).tolist() == _vec(b.end, "end", p).tolist():
-                raise ModelError("beam start and end coincide", p + ("end",))
+            a0, a1 = _vec(b.start, "start", p + ("start",)), _vec(b.end, "end", p + ("end",))
+            size = max(float(np.abs(a0).max()), float(np.abs(a1).max()), 1e-3)
+            if np.linalg.norm(a1 - a0) <= 1e-9 * size:
+                raise ModelError("beam start and end coincide (or nearly: its length is "
+                                 f"{np.linalg.norm(a1 - a0):.3g} m)", p + ("end",))
             if b.elements < 1:
                 raise ModelError(f"elements must be >= 1, got {b.elements}", p + ("elements",))
             ex = unit(np.subtract(b.end, b.start), "beam axis", p)
