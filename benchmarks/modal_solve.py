@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import statistics
 import sys
 import time
 from pathlib import Path
@@ -12,15 +11,7 @@ import machdyn
 
 sys.path.insert(0, str(Path(__file__).parent))
 from grid_model import beam_grid  # noqa: E402
-
-
-def best_of(fn, repeat: int) -> tuple[float, float]:
-    times = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return min(times), statistics.median(times)
+from timing import best_and_median  # noqa: E402
 
 
 def main() -> None:
@@ -30,7 +21,7 @@ def main() -> None:
     st = machdyn.prepare(gantry)
     system = machdyn.assemble(st, machdyn.place(st, {"X": 0.2}))
     with threadpool_limits(1, user_api="blas"):
-        best, med = best_of(lambda: machdyn.modal(system, n=10), 50)
+        best, med = best_and_median(lambda: machdyn.modal(system, n=10), 50)
     print(f"gantry example: {st.n_dof} DOF, 10 modes, dense: best {best * 1e3:.2f} ms, "
           f"median {med * 1e3:.2f} ms (one BLAS thread)")
 
@@ -39,7 +30,7 @@ def main() -> None:
     gst = machdyn.prepare(grid)
     gsys = machdyn.assemble(gst, machdyn.place(gst))
     t_build = time.perf_counter() - t
-    best, med = best_of(lambda: machdyn.modal(gsys, n=20), 3)
+    best, med = best_and_median(lambda: machdyn.modal(gsys, n=20), 3)
     print(f"beam grid: {gst.n_dof} DOF ({gsys.n_free} after {len(grid.joints) - 4} welds), "
           f"20 modes, sparse shift-invert: best {best:.2f} s, median {med:.2f} s; "
           f"model build and assembly {t_build:.2f} s")

@@ -9,8 +9,7 @@ speed drifts between runs: each case is repeated and the best and the median are
 
 from __future__ import annotations
 
-import statistics
-import time
+from timing import best_and_median
 
 from machdyn.sections import polygon
 
@@ -25,16 +24,6 @@ def channel(b: float = 8.0, h: float = 18.0, t: float = 1.0) -> list[tuple[float
     return [(-t / 2, -h / 2 - t / 2), (b, -h / 2 - t / 2), (b, -h / 2 + t / 2),
             (t / 2, -h / 2 + t / 2), (t / 2, h / 2 - t / 2), (b, h / 2 - t / 2),
             (b, h / 2 + t / 2), (-t / 2, h / 2 + t / 2)]
-
-
-def best_and_median(fn, repeat: int) -> tuple[float, float]:
-    fn()  # warm-up (imports, caches)
-    times = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return min(times), statistics.median(times)
 
 
 def main() -> None:

@@ -17,6 +17,7 @@ import textwrap
 import time
 
 import pytest
+from helpers import GOOD_MODEL
 
 import machdyn
 from machdyn.cli import main, worker_count
@@ -24,29 +25,7 @@ from machdyn.io import outdir
 from machdyn.io.atomic import OutputError
 from machdyn.joints.ballscrew import BallScrew
 
-GOOD = textwrap.dedent("""\
-    machdyn: 1
-    materials:
-      steel: {E: 210.0e9, nu: 0.3, density: 7850}
-    sections:
-      bar: {type: rectangle, width: 0.05, height: 0.03}
-    bodies:
-      beam:
-        type: beam
-        start: [0, 0, 0]
-        end: [1, 0, 0]
-        section: bar
-        material: steel
-        elements: 4
-      block:
-        type: rigid
-        mass: 10
-        com: [1, 0, 0]
-        inertia: [0.1, 0.1, 0.1]
-    joints:
-      - {name: clamp, type: fixed, bodies: [ground, beam], at: [0, 0, 0]}
-      - {name: tip, type: fixed, bodies: [beam, block], at: [1, 0, 0]}
-    """)
+GOOD = GOOD_MODEL
 
 
 def run(capsys, *args, limit=5.0):

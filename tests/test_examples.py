@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import four_row_normal
 
 import machdyn
 from machdyn.joints.hertz import point_contact
@@ -76,23 +77,11 @@ def carriage_stiffness(q0: float) -> float:
     return N_BALLS * 1.5 * np.cbrt(q0) / ball_kh() * math.sin(ALPHA) ** 2
 
 
-def four_row_normal(load: float) -> float:
-    """Normal tangent stiffness of the preloaded four-row carriage under a pure normal load
-    (compression positive), both row groups in contact, written out here: upper balls at the
-    approach a0 + s sin(a), lower at a0 - s sin(a), Q = (a/Kh)^(3/2), load = (N/2) sin(a)
-    (Q_up - Q_low), K = (N/2) sin^2(a) (k_up + k_low), k = (3/2) Q^(1/3)/Kh."""
-    from scipy.optimize import brentq
-
-    kh, sa = ball_kh(), math.sin(ALPHA)
-    a0 = kh * (PRELOAD / (N_BALLS / 2 * sa)) ** (2 / 3)
-
-    def residual(s):
-        return N_BALLS / 2 * sa * (((a0 + s * sa) / kh) ** 1.5
-                                   - (max(a0 - s * sa, 0.0) / kh) ** 1.5) - load
-
-    s = brentq(residual, 0.0, a0 / sa, xtol=1e-16, rtol=1e-14)
-    q_up, q_low = ((a0 + s * sa) / kh) ** 1.5, ((a0 - s * sa) / kh) ** 1.5
-    return N_BALLS / 2 * sa**2 * 1.5 * (np.cbrt(q_up) + np.cbrt(q_low)) / kh
+def four_row_normal_table2(load: float) -> float:
+    """Normal tangent of the Table 2 carriage under a pure normal load (closed form in
+    tests/helpers.py)."""
+    return four_row_normal(load, ball_kh(), N_BALLS, ALPHA, PRELOAD / (N_BALLS / 2 *
+                                                                       math.sin(ALPHA)))
 
 
 # ----------------------------------------------------------------- carriage loads
@@ -161,7 +150,7 @@ def test_stiffness_spread_and_variation(study):
     # independent: the pure-normal-load closed form of the four-row law at each carriage's
     # load is within 4 % of machdyn's tangent (the rest is the carriage's pitch and roll
     # under the beam's rotation), and its spread between carriages within one point
-    closed = np.vectorize(four_row_normal)(loads)
+    closed = np.vectorize(four_row_normal_table2)(loads)
     assert np.abs(k / closed - 1).max() < 0.04
     closed_spread = np.max(closed.max(axis=1) / closed.min(axis=1) - 1)
     assert abs(study["normal_spread"] - closed_spread) < 0.01

@@ -21,7 +21,7 @@ import math
 
 import numpy as np
 import pytest
-from scipy.optimize import brentq
+from helpers import four_row_normal
 
 from machdyn.joints import (
     Arrangement,
@@ -67,24 +67,6 @@ def hamrock_brewe_kh(D: float, f: float, E: float = 208e9, nu: float = 0.3) -> f
     f_int = 1.5277 + 0.6023 * math.log(ratio)
     e_eff = E / (1 - nu**2)
     return f_int * (4.5 / (e_int * R)) ** (1 / 3) * (math.pi * k * e_eff) ** (-2 / 3)
-
-
-def four_row_normal(load: float, kh: float, n_balls: int, alpha: float, q0: float):
-    """Closed form of a preloaded four-row carriage under a pure normal load (compression
-    positive), both row groups in contact: the upper balls approach by a0 + s sin(a), the
-    lower by a0 - s sin(a) (a0 = kh q0^(2/3)), Q(a) = (a/kh)^(3/2), and
-    load = (N/2) sin(a) [Q_up - Q_low], K_nn = (N/2) sin^2(a) (k_up + k_low) with
-    k = (3/2) Q^(1/3)/kh. Returns K_nn (N/m)."""
-    a0 = kh * q0 ** (2 / 3)
-    sa = math.sin(alpha)
-
-    def force(s):
-        return n_balls / 2 * sa * (((a0 + s * sa) / kh) ** 1.5
-                                   - (max(a0 - s * sa, 0.0) / kh) ** 1.5) - load
-
-    s = brentq(force, 0.0, a0 / sa, xtol=1e-16, rtol=1e-14)
-    q_up, q_low = ((a0 + s * sa) / kh) ** 1.5, ((a0 - s * sa) / kh) ** 1.5
-    return n_balls / 2 * sa**2 * 1.5 * (np.cbrt(q_up) + np.cbrt(q_low)) / kh
 
 
 # =========================================================================== Hertz

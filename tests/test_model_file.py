@@ -3,33 +3,12 @@
 import textwrap
 
 import pytest
+from helpers import GOOD_MODEL
 
 import machdyn
 from machdyn.model.loader import ModelFileError
 
-GOOD = textwrap.dedent("""\
-    machdyn: 1
-    materials:
-      steel: {E: 210.0e9, nu: 0.3, density: 7850}
-    sections:
-      bar: {type: rectangle, width: 0.05, height: 0.03}
-    bodies:
-      beam:
-        type: beam
-        start: [0, 0, 0]
-        end: [1, 0, 0]
-        section: bar
-        material: steel
-        elements: 4
-      block:
-        type: rigid
-        mass: 10
-        com: [1, 0, 0]
-        inertia: [0.1, 0.1, 0.1]
-    joints:
-      - {name: clamp, type: fixed, bodies: [ground, beam], at: [0, 0, 0]}
-      - {name: tip, type: fixed, bodies: [beam, block], at: [1, 0, 0]}
-    """)
+GOOD = GOOD_MODEL
 
 
 def error_of(text):
