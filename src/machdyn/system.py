@@ -246,8 +246,3 @@ def assemble(structure: Structure, placement: Placement,
         T = constraint_map(structure, placement)
     return System(structure, placement, m, k, T[0], tuple(tangents), T[1])
 
-
-def base_system(structure: Structure, placement: Placement) -> System:
-    """Bodies and bubbles at this pose, no joints: the start of the operating point."""
-    return assemble(structure, placement, tangents=tuple(np.zeros((6, 6)) for _ in
-                                                         placement.connections))
