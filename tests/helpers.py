@@ -81,3 +81,53 @@ GOOD_MODEL = textwrap.dedent("""\
       - {name: clamp, type: fixed, bodies: [ground, beam], at: [0, 0, 0]}
       - {name: tip, type: fixed, bodies: [beam, block], at: [1, 0, 0]}
     """)
+
+
+def craig_bampton(k, m, boundary, n_modes):
+    """Dense Craig–Bampton reduction (written here, independent of machdyn.fe): the
+    ``boundary`` DOF first, then ``n_modes`` mass-normalised fixed-interface modes.
+    Returns ``(K_r, M_r)``."""
+    import scipy.linalg as la
+
+    k, m = np.asarray(k, float), np.asarray(m, float)
+    n = k.shape[0]
+    b = np.asarray(boundary)
+    i = np.setdiff1d(np.arange(n), b)
+    psi = -np.linalg.solve(k[np.ix_(i, i)], k[np.ix_(i, b)])
+    lam, phi = la.eigh(k[np.ix_(i, i)], m[np.ix_(i, i)], subset_by_index=[0, n_modes - 1])
+    t = np.zeros((n, b.size + n_modes))
+    t[b, np.arange(b.size)] = 1.0
+    t[np.ix_(i, np.arange(b.size))] = psi
+    t[np.ix_(i, b.size + np.arange(n_modes))] = phi
+    return t.T @ k @ t, t.T @ m @ t
+
+
+def modal_beam(name="col", length=1.0, n=40, every=4, n_modes=12, section=None,
+               start=(0, 0, 0), direction=(1, 0, 0)):
+    """A machdyn beam reduced by Craig–Bampton to every ``every``-th node (6 DOF each) and
+    ``n_modes`` modes, as a ModalBody with the node set ``rail`` (all interface nodes)."""
+    from machdyn.model.core import ModalBody
+    from machdyn.reduced import ReducedBody
+
+    b = beam(name, length, n, section or slender_section(0.05, 0.03), start=start,
+             direction=direction)
+    st = machdyn.prepare(machdyn.Model(bodies=(b,)), dense=True)
+    nodes_i = np.arange(0, n + 1, every)
+    bdofs = np.concatenate([np.arange(6 * k, 6 * k + 6) for k in nodes_i])
+    kr, mr = craig_bampton(st.K, st.M, bdofs, n_modes)
+    x = st.parts[name].nodes[nodes_i]
+    sec = b.section
+    rho = b.material.density
+    inertia_axial = rho * (sec.Iy + sec.Iz) * length
+    e = np.asarray(direction, float) / np.linalg.norm(direction)
+    # inertia of a slender bar about its centre: m L^2/12 across plus the section's own
+    i_t = b.mass * length**2 / 12
+    inertia = (i_t + rho * sec.Iy * length) * np.eye(3)
+    inertia += (inertia_axial - (i_t + rho * sec.Iy * length)) * np.outer(e, e)
+    if abs(sec.Iy - sec.Iz) > 0:  # exact tensor from the beam's own mass matrix instead
+        r = st.parts[name].rigid_basis()
+        inertia = (r.T @ st.M @ r)[3:, 3:]
+    body = ReducedBody(x, tuple(int(k) for k in nodes_i), 6, n_modes, kr, mr, b.mass,
+                       st.parts[name].centre.copy(), inertia,
+                       node_sets={"rail": tuple(range(len(nodes_i)))}, source="test")
+    return ModalBody(name, body), b

@@ -25,9 +25,9 @@ import numpy as np
 
 from .elements.beam import beam_frame, element_transform
 from .elements.interior import NODE_TOLERANCE, InteriorBlocks, Section, interior_blocks
-from .elements.rigid import offset_transform, rigid_mass
+from .elements.rigid import offset_transform, rigid_mass, skew
 from .errors import ModelError
-from .model.core import BeamBody, BeamTheory, RigidBody
+from .model.core import BeamBody, BeamTheory, ModalBody, RigidBody
 
 #: A point may lie this far (m) beyond a beam's end and still attach to it.
 END_TOLERANCE = 1e-9
@@ -259,7 +259,154 @@ class BeamPart:
         return False
 
 
-Part = RigidPart | BeamPart
+@dataclass(frozen=True, eq=False)
+class Rail:
+    """An ordered node set of a modal body used as a rail: node indices, their positions
+    ``s`` (m) along the rail's direction ``e`` from the first node, ascending."""
+
+    name: str
+    nodes: np.ndarray
+    s: np.ndarray
+    origin: np.ndarray
+    e: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class ModalPart:
+    """A reduced flexible body (:class:`~machdyn.reduced.ReducedBody`): its interface nodes'
+    DOF first, then its modal coordinates.
+
+    A point on a rail couples through the two rail nodes around its position ``s``, with
+    weights ``1 - xi`` and ``xi`` on each node's rigid offset to the point: exact for every
+    rigid motion of the body (each term is one, the weights add to one) and continuous in
+    ``s`` (at a node the other weight is zero). Between two rail nodes the body's own
+    deformation is interpolated linearly, so accuracy follows the spacing of the rail's
+    interface nodes (docs/validation.md). A point elsewhere couples to the nearest
+    interface node through a rigid offset (six DOF per node), or to the rigid fit of the
+    nearest nodes (three DOF per node).
+    """
+
+    name: str
+    start: int
+    reduced: object
+    rails: dict
+
+    slots = ()
+
+    @property
+    def nodes(self) -> np.ndarray:
+        return np.asarray(self.reduced.nodes, float)
+
+    @property
+    def centre(self) -> np.ndarray:
+        return np.asarray(self.reduced.centre, float)
+
+    @property
+    def mass(self) -> float:
+        return float(self.reduced.mass)
+
+    @property
+    def n_dof(self) -> int:
+        return self.reduced.n_dof
+
+    @property
+    def stop(self) -> int:
+        return self.start + self.n_dof
+
+    @property
+    def dofs(self) -> np.ndarray:
+        return np.arange(self.start, self.stop)
+
+    def own_matrices(self):
+        return _block_triplets(self.dofs, np.asarray(self.reduced.K, float),
+                               np.asarray(self.reduced.M, float))
+
+    def rigid_basis(self) -> np.ndarray:
+        return self.reduced.rigid_basis()
+
+    def interior_at(self, offsets: dict):
+        return {}, _NO_TRIPLETS
+
+    def massless_rotation(self) -> bool:
+        return False
+
+    def _node(self, k: int, point: np.ndarray) -> np.ndarray:
+        """(6, n_dof) motion of ``point`` rigidly offset from interface node ``k``."""
+        d = self.reduced.dofs_per_node
+        g = np.zeros((6, self.n_dof))
+        g[:, d * k: d * k + d] = offset_transform(point - self.nodes[k])[:, :d]
+        return g
+
+    def _along(self, rail: Rail, k: int, s: float, p: np.ndarray) -> np.ndarray:
+        """(6, n_dof) motion of ``p`` at ``s`` between rail nodes ``k`` and ``k + 1``.
+
+        Along the rail the translation is the cubic Hermite interpolation of the two nodes'
+        translations and of their slopes ``theta x e`` (e the rail direction), the rotation
+        the linear one of theirs; then the rigid offset from the rail line to ``p``. Cubic
+        Hermite reproduces the linear translation field of a rigid motion exactly, so every
+        rigid motion is exact, and at a node the point follows that node alone."""
+        i, j = int(rail.nodes[k]), int(rail.nodes[k + 1])
+        d = rail.s[k + 1] - rail.s[k]
+        xi = (s - rail.s[k]) / d
+        h1, h2 = 2 * xi**3 - 3 * xi**2 + 1, d * (xi**3 - 2 * xi**2 + xi)
+        h3, h4 = -2 * xi**3 + 3 * xi**2, d * (xi**3 - xi**2)
+        ex = skew(rail.e)  # theta x e = -skew(e) theta
+        on = rail.origin + s * rail.e  # the point on the rail's line
+        line = np.zeros((6, 12))  # [u; theta] at ``on`` from the two nodes' [u; theta]
+        line[:3, 0:3] = h1 * np.eye(3)
+        line[:3, 3:6] = -h2 * ex
+        line[:3, 6:9] = h3 * np.eye(3)
+        line[:3, 9:12] = -h4 * ex
+        line[3:, 3:6] = (1 - xi) * np.eye(3)
+        line[3:, 9:12] = xi * np.eye(3)
+        # the rail nodes need not lie exactly on the line: carry each node's offset from it
+        # rigidly (exact for rigid motion; zero when the nodes are on the line)
+        for c, node in ((0, i), (6, j)):
+            off = offset_transform(self.nodes[node] - (rail.origin + rail.s[k + c // 6] *
+                                                       rail.e))
+            line[:, c:c + 6] = line[:, c:c + 6] @ off
+        g = np.zeros((6, self.n_dof))
+        pt = offset_transform(p - on) @ line
+        g[:, 6 * i: 6 * i + 6] += pt[:, :6]
+        g[:, 6 * j: 6 * j + 6] += pt[:, 6:]
+        return g
+
+    def attach(self, point: np.ndarray, offset: np.ndarray, interior, what: str,
+               slot: str | None = None):
+        p = point - offset  # where the point is on the body at its home pose
+        if slot is not None:
+            rail = self.rails[slot]
+            s = float((p - rail.origin) @ rail.e)
+            tol = END_TOLERANCE + 1e-9 * max(rail.s[-1], 1.0)
+            if s < -tol or s > rail.s[-1] + tol:
+                raise ModelError(f"{what} at {np.round(point, 6).tolist()} m lies outside "
+                                 f"rail {slot!r} of modal body {self.name!r} (position "
+                                 f"{s:.6g} m along a rail of length {rail.s[-1]:.6g} m)")
+            s = min(max(s, 0.0), rail.s[-1])
+            k = min(int(np.searchsorted(rail.s, s, side="right")) - 1, len(rail.s) - 2)
+            return self.dofs, self._along(rail, k, s, p)
+        dist = np.linalg.norm(self.nodes - p, axis=1)
+        if self.reduced.dofs_per_node == 6:
+            return self.dofs, self._node(int(np.argmin(dist)), p)
+        # three DOF per node: the rigid fit of the nearest nodes that are not on one line
+        order = np.argsort(dist, kind="stable")
+        for count in range(3, len(order) + 1):
+            near = order[:count]
+            c = self.nodes[near].mean(axis=0)
+            a = np.vstack([offset_transform(self.nodes[i] - c)[:3] for i in near])
+            if np.linalg.matrix_rank(a) == 6:
+                break
+        else:
+            raise ModelError(f"{what}: the interface nodes of modal body {self.name!r} lie "
+                             "on one line; a point cannot be fitted to them")
+        fit = np.linalg.pinv(a)  # (6, 3 count): rigid motion of the cluster about c
+        g = np.zeros((6, self.n_dof))
+        cols = np.concatenate([np.arange(3 * i, 3 * i + 3) for i in near])
+        g[:, cols] = offset_transform(p - c) @ fit
+        return self.dofs, g
+
+
+Part = RigidPart | BeamPart | ModalPart
 
 
 def _beam_section(body: BeamBody) -> Section:
@@ -297,8 +444,29 @@ def beam_part(body: BeamBody, start: int, slots: list[tuple[str, float]] = ()) -
     return dataclasses.replace(part, fixed_blocks=blocks)
 
 
-#: How each kind of model body becomes a part (a new body kind adds one entry).
-BUILDERS = {RigidBody: rigid_part, BeamBody: beam_part}
+def _rail(reduced, name: str) -> Rail:
+    idx = np.asarray(reduced.node_sets[name], dtype=int)
+    x = np.asarray(reduced.nodes, float)[idx]
+    e = x[-1] - x[0]
+    length = float(np.linalg.norm(e))
+    if length == 0.0:
+        raise ModelError(f"rail {name!r}: its first and last nodes coincide")
+    e = e / length
+    s = (x - x[0]) @ e
+    if np.any(np.diff(s) <= 0):
+        raise ModelError(f"rail {name!r}: its nodes must be listed in order along the rail "
+                         "(each farther from the first than the one before)")
+    return Rail(name, idx, s, x[0].copy(), e)
 
-__all__ = ["BUILDERS", "BeamPart", "InteriorBlocks", "NODE_TOLERANCE", "Part", "RigidPart",
-           "Slot", "beam_part", "rigid_part"]
+
+def modal_part(body: ModalBody, start: int, slots=()) -> ModalPart:
+    """``slots`` here: the names of the node sets used as rails."""
+    return ModalPart(body.name, start, body.reduced,
+                     {n: _rail(body.reduced, n) for n in slots})
+
+
+#: How each kind of model body becomes a part (a new body kind adds one entry).
+BUILDERS = {RigidBody: rigid_part, BeamBody: beam_part, ModalBody: modal_part}
+
+__all__ = ["BUILDERS", "BeamPart", "InteriorBlocks", "ModalPart", "NODE_TOLERANCE", "Part",
+           "Rail", "RigidPart", "Slot", "beam_part", "modal_part", "rigid_part"]

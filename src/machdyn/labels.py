@@ -74,8 +74,10 @@ def dominant_motion(structure: Structure, name: str, phi_b: np.ndarray,
     blk = structure.body_blocks[name]
     q = blk.fit @ phi_b
     deforming = False
-    if isinstance(b, BeamPart) and strain_energy > 0:
+    if strain_energy > 0 and np.any(blk.K):
         deforming = float(phi_b @ blk.K @ phi_b) > 0.5 * strain_energy
+    if deforming and not isinstance(b, BeamPart):
+        return "deformation"  # a modal body's own mode
     if not deforming:
         parts = q**2 * np.diag(blk.m6)
         k = int(np.argmax(parts))

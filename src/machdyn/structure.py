@@ -181,6 +181,14 @@ def prepare(model: Model, dense: bool | None = None) -> Structure:
     """
     beams = {b.name: b for b in model.bodies if isinstance(b, BeamBody)}
     slots, slot_of = _slots(model, beams)
+    # modal bodies: the node sets that carriages run on, and which carriage runs on which
+    for j in model.joints:
+        if isinstance(j, LinearGuide) and j.rail_nodes is not None:
+            rails = slots.setdefault(j.rail_body, [])
+            if j.rail_nodes not in rails:
+                rails.append(j.rail_nodes)
+            for c in j.carriages:
+                slot_of[("joint", j.name, c.name, "a")] = (j.rail_body, j.rail_nodes)
     parts: dict[str, Part] = {}
     start = 0
     for body in model.bodies:

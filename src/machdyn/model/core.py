@@ -108,7 +108,25 @@ class BeamBody:
         return self.material.density * self.section.A * self.length
 
 
-Body = Ground | RigidBody | BeamBody
+@dataclass(frozen=True)
+class ModalBody:
+    """A flexible body given by reduced matrices (:class:`~machdyn.reduced.ReducedBody`:
+    interface nodes and fixed-interface modes, e.g. a Craig–Bampton reduction of a casting).
+
+    Points and joints attach to its interface nodes: a point on a rail (a named node set of
+    the body, ordered along the rail) couples through the two rail nodes around it, a point
+    elsewhere through the nearest interface node with a rigid offset.
+    """
+
+    name: str
+    reduced: object
+
+    @property
+    def mass(self) -> float:
+        return float(self.reduced.mass)
+
+
+Body = Ground | RigidBody | BeamBody | ModalBody
 
 
 @dataclass(frozen=True)
@@ -176,7 +194,8 @@ class LinearGuide:
     """A rail on ``rail_body`` and carriages fixed to ``carriage_body`` (home positions).
 
     Each carriage couples to the rail body at the carriage's current position, wherever the
-    axes have moved it: on a beam, through the beam's shape functions at that point.
+    axes have moved it: on a beam, through the beam's shape functions (and bubbles) at that
+    point; on a modal body, through the two nodes of the node set ``rail_nodes`` around it.
     """
 
     name: str
@@ -186,6 +205,8 @@ class LinearGuide:
     normal: tuple[float, float, float]
     carriages: tuple[Carriage, ...]
     law: JointLaw
+    #: on a modal body: the name of its node set that is the rail (nodes in order along it)
+    rail_nodes: str | None = None
 
 
 @dataclass(frozen=True)
@@ -310,6 +331,12 @@ def validate(model: Model) -> None:
                 raise ModelError(
                     "inertia is zero about one axis only; give a full tensor, or zero for a "
                     "point mass", p + ("inertia",))
+        elif isinstance(b, ModalBody):
+            from ..reduced import ReducedBody, check_reduced
+
+            if not isinstance(b.reduced, ReducedBody):
+                raise ModelError("a modal body needs a ReducedBody (reduced matrices)", p)
+            check_reduced(b.reduced, f"modal body {b.name!r} ({b.reduced.source})")
         elif isinstance(b, BeamBody):
             a0, a1 = _vec(b.start, "start", p + ("start",)), _vec(b.end, "end", p + ("end",))
             size = max(float(np.abs(a0).max()), float(np.abs(a1).max()), 1e-3)
@@ -385,6 +412,22 @@ def validate(model: Model) -> None:
             ref(j.carriage_body, p + ("carriage_body",))
             if j.rail_body == j.carriage_body:
                 raise ModelError("rail_body and carriage_body must differ", p + ("carriage_body",))
+            rail = next((b for b in model.bodies if b.name == j.rail_body), None)
+            if j.rail_nodes is not None:
+                if not isinstance(rail, ModalBody):
+                    raise ModelError("rail_nodes names a node set of a modal body; "
+                                     f"{j.rail_body!r} is not one", p + ("rail_nodes",))
+                sets = rail.reduced.node_sets
+                if j.rail_nodes not in sets:
+                    raise ModelError(f"modal body {j.rail_body!r} has no node set "
+                                     f"{j.rail_nodes!r}; its sets: {sorted(sets) or 'none'}",
+                                     p + ("rail_nodes",))
+                if len(sets[j.rail_nodes]) < 2:
+                    raise ModelError(f"node set {j.rail_nodes!r} needs at least two nodes to "
+                                     "be a rail", p + ("rail_nodes",))
+                if rail.reduced.dofs_per_node != 6:
+                    raise ModelError("a rail on a modal body needs interface nodes with six "
+                                     "DOF (translations and rotations)", p + ("rail_nodes",))
             d = unit(j.direction, "direction", p + ("direction",))
             n = unit(j.normal, "normal", p + ("normal",))
             if abs(d @ n) > 1e-6:
