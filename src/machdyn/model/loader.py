@@ -32,6 +32,7 @@ from .core import (
     FixedJoint,
     Ground,
     LinearGuide,
+    ModalBody,
     Model,
     Point,
     RigidBody,
@@ -446,6 +447,8 @@ def build(spec: s.ModelSpec, source: str = "<python>", lines: dict | None = None
             bodies.append(RigidBody(name, b.mass, b.com, inertia))
         elif isinstance(b, s.PointMassSpec):
             bodies.append(RigidBody(name, b.mass, b.at, NO_INERTIA))
+        elif isinstance(b, s.ModalSpec):
+            bodies.append(ModalBody(name, _reduced(b.bundle, source, p + ("bundle",))))
         else:
             length = float(np.linalg.norm(np.subtract(b.end, b.start)))
             if length <= 1e-9 * max(1.0, *map(abs, b.start + b.end)):
@@ -471,13 +474,26 @@ def build(spec: s.ModelSpec, source: str = "<python>", lines: dict | None = None
         elif isinstance(j, s.GuideSpec):
             joints.append(LinearGuide(j.name, j.rail_body, j.carriage_body, j.direction,
                                       j.normal, tuple(Carriage(c.name, c.at) for c in j.carriages),
-                                      carriage_law(j.law, ("joints", len(joints)))))
+                                      carriage_law(j.law, ("joints", len(joints))),
+                                      rail_nodes=j.rail_nodes))
         else:
             joints.append(BallScrewJoint(j.name, j.screw_body, j.nut_body, j.direction, j.nut,
                                          j.bearing, screw_law(j, ("joints", len(joints)))))
     points = tuple(Point(n, p.body, p.at) for n, p in spec.points.items())
     return Model(tuple(bodies), tuple(joints), axes, points, spec.gravity, spec.name, source,
                  dict(lines or {}))
+
+
+def _reduced(bundle: str, source: str, path: tuple):
+    """The reduced body of a modal body's ``bundle``, a path relative to the model file."""
+    from ..io.reduced_import import load_reduced
+
+    base = Path(source).parent if Path(source).is_file() else Path.cwd()
+    target = Path(bundle) if Path(bundle).is_absolute() else base / bundle
+    try:
+        return load_reduced(target)
+    except ModelError as exc:
+        raise ModelError(exc.message, path) from None
 
 
 def carriage_law(spec, path: tuple = ()):

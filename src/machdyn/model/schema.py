@@ -216,7 +216,16 @@ class PointMassSpec(Strict):
     at: Vec3 = Field(description="position at the home pose (m)")
 
 
-BodySpec = Annotated[Union[GroundSpec, RigidSpec, BeamSpec, PointMassSpec],
+class ModalSpec(Strict):
+    """A flexible body given by reduced matrices (Craig–Bampton or an FE program's export)."""
+
+    type: Literal["modal"]
+    bundle: Annotated[str, Field(min_length=1, max_length=4096)] = Field(
+        description="the reduced matrices: a bundle manifest (body.yaml / .json) or another "
+                    "format machdyn reads (docs/modal-bodies.md); relative to the model file")
+
+
+BodySpec = Annotated[Union[GroundSpec, RigidSpec, BeamSpec, PointMassSpec, ModalSpec],
                      Field(discriminator="type")]
 
 
@@ -341,6 +350,8 @@ class GuideSpec(Strict):
     normal: Vec3
     carriages: list[CarriageSpec] = Field(min_length=1)
     law: CarriageLawSpec
+    rail_nodes: str | None = Field(
+        None, description="on a modal rail body: its node set along the rail, in order")
 
 
 class ScrewSpec(Strict):
