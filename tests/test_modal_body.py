@@ -141,3 +141,31 @@ def test_rail_errors():
     st = machdyn.prepare(model)
     with pytest.raises(machdyn.ModelError, match="outside rail 'rail' of modal body 'col'"):
         machdyn.place(st, {"X": 0.5})
+
+
+def test_modal_body_from_a_model_file(tmp_path):
+    """A model file with `type: modal` reads the bundle next to it (written by
+    write_bundle) and gives the frequencies of the same body built in Python."""
+    import textwrap
+
+    from machdyn.io.reduced_import import write_bundle
+
+    mb, _ = modal_beam(n=16, every=4, n_modes=6)
+    write_bundle(mb.reduced, tmp_path / "col")
+    path = tmp_path / "machine.yaml"
+    path.write_text(textwrap.dedent("""\
+        machdyn: 1
+        gravity: [0, 0, 0]
+        bodies:
+          col: {type: modal, bundle: col/body.yaml}
+        joints:
+          - {name: clamp, type: fixed, bodies: [ground, col], at: [0, 0, 0]}
+        """))
+    model = machdyn.load(path)
+    f_file = machdyn.modes_at(model, n=6).frequency_hz
+    f_python = machdyn.modes_at(clamped(mb, "col"), n=6).frequency_hz
+    assert f_file == pytest.approx(f_python, rel=1e-12)
+    bad = path.with_name("bad.yaml")
+    bad.write_text(path.read_text().replace("col/body.yaml", "nowhere/body.yaml"))
+    with pytest.raises(machdyn.ModelError, match=r"bad.yaml:4: bodies.col.bundle"):
+        machdyn.load(bad)
