@@ -1,6 +1,21 @@
+import os
+
 import pytest
 
 import machdyn
+
+
+@pytest.fixture(scope="session", autouse=True)
+def reduction_cache(tmp_path_factory):
+    """Reduced FE bodies are cached in a folder of this test session (not the user's)."""
+    folder = tmp_path_factory.mktemp("machdyn-cache")
+    old = os.environ.get("MACHDYN_CACHE")
+    os.environ["MACHDYN_CACHE"] = str(folder)
+    yield folder
+    if old is None:
+        os.environ.pop("MACHDYN_CACHE", None)
+    else:
+        os.environ["MACHDYN_CACHE"] = old
 
 
 @pytest.fixture(scope="session")
@@ -11,3 +26,8 @@ def gantry():
 @pytest.fixture(scope="session")
 def cantilever():
     return machdyn.load(machdyn.example_path("cantilever"))
+
+
+@pytest.fixture(scope="session")
+def column():
+    return machdyn.load(machdyn.example_path("column_modalbody"))

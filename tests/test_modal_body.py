@@ -169,3 +169,31 @@ def test_modal_body_from_a_model_file(tmp_path):
     bad.write_text(path.read_text().replace("col/body.yaml", "nowhere/body.yaml"))
     with pytest.raises(machdyn.ModelError, match=r"bad.yaml:4: bodies.col.bundle"):
         machdyn.load(bad)
+
+
+def test_column_example_over_its_height(column):
+    """The shipped column example (a gmsh solid reduced by Craig–Bampton): the frequencies
+    are continuous in Z, the column's first bending mode falls as the 600 kg slide and ram
+    rise, and the carriage loads carry the slide's and ram's weight."""
+    from machdyn.analysis.sweep import grid, sweep
+
+    res = sweep(column, grid({"Z": np.linspace(-0.55, 0.55, 12)}), n=4)
+    labels0 = res.labels[0]
+    bend = [c for c, lab in enumerate(labels0) if lab == "column: deformation"][0]
+    f = res.frequency_hz[:, bend]
+    assert np.all(np.diff(f) < 0) and f[0] / f[-1] > 1.1
+    assert np.abs(np.diff(res.frequency_hz, axis=0)).max() < 0.1 * res.frequency_hz.max()
+    car = [j for j, k in enumerate(res.joint_kinds) if k == "carriage"]
+    # the four carriages hold the slide's overhang (moment), their normal loads cancel in
+    # sum while the screw carries the weight along Z
+    screw = res.joint_names.index("z_screw")
+    assert np.abs(res.load_N[:, screw]) == pytest.approx(600 * 9.81, rel=1e-6)
+    assert np.abs(res.load_N[:, car].sum(axis=1)).max() < 1e-6 * 600 * 9.81
+    st = machdyn.prepare(column)
+    part = st.parts["column"]
+    r = part.rigid_basis()
+    m = st.M[part.start:part.stop, part.start:part.stop]
+    # the solid's mass: walls of a 0.6 x 0.6 x 2 m tube 40 mm thick and two 40 mm
+    # diaphragms inside, cast iron 7200 kg/m^3 (the mesh's faceted volume to 1e-3)
+    walls = (0.6 * 0.6 - 0.52 * 0.52) * 2.0 + 2 * 0.52 * 0.52 * 0.04
+    assert (r.T @ m @ r)[0, 0] == pytest.approx(7200 * walls, rel=1e-3)

@@ -448,7 +448,7 @@ def build(spec: s.ModelSpec, source: str = "<python>", lines: dict | None = None
         elif isinstance(b, s.PointMassSpec):
             bodies.append(RigidBody(name, b.mass, b.at, NO_INERTIA))
         elif isinstance(b, s.ModalSpec):
-            bodies.append(ModalBody(name, _reduced(b.bundle, source, p + ("bundle",))))
+            bodies.append(ModalBody(name, _modal(b, materials, source, p)))
         else:
             length = float(np.linalg.norm(np.subtract(b.end, b.start)))
             if length <= 1e-9 * max(1.0, *map(abs, b.start + b.end)):
@@ -482,6 +482,72 @@ def build(spec: s.ModelSpec, source: str = "<python>", lines: dict | None = None
     points = tuple(Point(n, p.body, p.at) for n, p in spec.points.items())
     return Model(tuple(bodies), tuple(joints), axes, points, spec.gravity, spec.name, source,
                  dict(lines or {}))
+
+
+def _modal(spec, materials: dict, source: str, path: tuple):
+    """The reduced body of a modal body: its bundle, or its mesh reduced (and cached)."""
+    if (spec.bundle is None) == (spec.mesh is None):
+        raise ModelError("give exactly one of 'bundle' (reduced matrices) or 'mesh' (a "
+                         "solid that machdyn reduces)", path)
+    if spec.bundle is not None:
+        for f in ("material", "interfaces", "node_sets"):
+            if getattr(spec, f):
+                raise ModelError(f"{f!r} belongs to a mesh; a bundle carries its own",
+                                 path + (f,))
+        return _reduced(spec.bundle, source, path + ("bundle",))
+    from .. import fe
+
+    if spec.material is None:
+        raise ModelError("a mesh needs its 'material' (E, nu, density)", path + ("material",))
+    mat = _lookup(materials, spec.material, "material", path + ("material",))
+    material = fe.Material(mat.E, mat.nu, mat.density)
+    if not spec.interfaces:
+        raise ModelError("a mesh needs 'interfaces': the points where joints attach",
+                         path + ("interfaces",))
+    interfaces = [fe.Interface(n, i.at, fe.Patch(radius=i.radius, node_set=i.on), i.kind)
+                  for n, i in spec.interfaces.items()]
+    for set_name, members in spec.node_sets.items():
+        for m in members:
+            if m not in spec.interfaces:
+                raise ModelError(f"node set {set_name!r}: no interface {m!r}",
+                                 path + ("node_sets", set_name))
+    sets = {k: list(v) for k, v in spec.node_sets.items()}
+    try:
+        if isinstance(spec.mesh, s.MeshFileSpec):
+            base = Path(source).parent if Path(source).is_file() else Path.cwd()
+            mesh_path = Path(spec.mesh.file)
+            mesh_path = mesh_path if mesh_path.is_absolute() else base / mesh_path
+            return fe.reduce_solid(mesh_path, material, interfaces, n_modes=spec.modes,
+                                   node_sets=sets)
+        return _generated(spec, material, interfaces, sets)
+    except ModelError as exc:
+        raise ModelError(exc.message, path + ("mesh",)) from None
+
+
+def _generated(spec, material, interfaces, sets):
+    """A gmsh-generated solid, reduced once: the cache key is the generator's parameters
+    with the reduction's inputs, so a second run neither meshes nor reduces."""
+    from .. import fe
+    from ..fe import cache
+    from ..fe.reduce import cache_inputs
+
+    params = spec.mesh.model_dump(exclude={"generate"})
+    params["ribs"] = list(params["ribs"])
+    params["origin"] = list(params["origin"])
+    mesh_key = cache.digest({"generate": spec.mesh.generate, "params": params})
+    inputs = cache_inputs(mesh_key, material, interfaces, sets, spec.modes, None)
+    folder = cache.cache_folder(None)
+    key = cache.digest(inputs) if folder is not None else None
+    if folder is not None:
+        hit = cache.load(folder, key)
+        if hit is not None:
+            return hit
+    mesh = fe.column_mesh(**params)
+    body = fe.reduce_mesh(mesh, material, interfaces, n_modes=spec.modes,
+                          node_sets=sets).body
+    if folder is not None:
+        cache.store(folder, key, body, inputs)
+    return body
 
 
 def _reduced(bundle: str, source: str, path: tuple):

@@ -216,13 +216,56 @@ class PointMassSpec(Strict):
     at: Vec3 = Field(description="position at the home pose (m)")
 
 
+class ColumnMeshSpec(Strict):
+    """A hollow rectangular column meshed by gmsh (machdyn.fe.mesh.column_mesh)."""
+
+    generate: Literal["column"]
+    width: Positive = Field(description="m, along X")
+    depth: Positive = Field(description="m, along Y")
+    height: Positive = Field(description="m, along Z")
+    wall: Positive = Field(description="wall thickness (m)")
+    element_size: Positive = Field(description="target element size (m)")
+    order: Literal[1, 2] = 2
+    ribs: list[float] = Field([], max_length=100, description="heights of diaphragms (m)")
+    origin: Vec3 = (0.0, 0.0, 0.0)
+
+
+class MeshFileSpec(Strict):
+    file: Annotated[str, Field(min_length=1, max_length=4096)] = Field(
+        description="a solid mesh (Gmsh .msh, Abaqus .inp), relative to the model file")
+
+
+MeshSpec = Annotated[Union[Annotated[ColumnMeshSpec, Tag("generate")],
+                           Annotated[MeshFileSpec, Tag("file")]],
+                     Discriminator(lambda v: "generate" if isinstance(v, dict) and
+                                   "generate" in v else "file")]
+
+
+class InterfaceSpec(Strict):
+    """A six-DOF interface point of a modal body, tied to the mesh's surface near it."""
+
+    at: Vec3 = Field(description="position at the home pose (m)")
+    radius: Positive = Field(description="the surface nodes within this distance (m)")
+    on: str | None = Field(None, description="only nodes of this node set of the mesh")
+    kind: Literal["distributing", "rigid"] = "distributing"
+
+
 class ModalSpec(Strict):
-    """A flexible body given by reduced matrices (Craig–Bampton or an FE program's export)."""
+    """A flexible body given by reduced matrices: a bundle (Craig–Bampton or an FE
+    program's export), or a solid mesh that machdyn reduces (and caches)."""
 
     type: Literal["modal"]
-    bundle: Annotated[str, Field(min_length=1, max_length=4096)] = Field(
-        description="the reduced matrices: a bundle manifest (body.yaml / .json) or another "
-                    "format machdyn reads (docs/modal-bodies.md); relative to the model file")
+    bundle: Annotated[str, Field(min_length=1, max_length=4096)] | None = Field(
+        None, description="the reduced matrices: a bundle manifest (body.yaml / .json) or "
+                          "another format machdyn reads (docs/modal-bodies.md); relative to "
+                          "the model file")
+    mesh: MeshSpec | None = None
+    material: str | None = Field(None, description="the solid's material (with mesh)")
+    modes: Annotated[int, Field(ge=0, le=500)] = Field(
+        20, description="fixed-interface modes kept (with mesh)")
+    interfaces: dict[str, InterfaceSpec] = Field({}, max_length=1000)
+    node_sets: dict[str, list[str]] = Field(
+        {}, description="named, ordered groups of interfaces (rails)")
 
 
 BodySpec = Annotated[Union[GroundSpec, RigidSpec, BeamSpec, PointMassSpec, ModalSpec],

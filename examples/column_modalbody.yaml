@@ -1,0 +1,1 @@
+../src/machdyn/examples/column_modalbody.yaml
