@@ -1,0 +1,164 @@
+r"""Craig–Bampton (fixed-interface) reduction of sparse stiffness and mass matrices.
+
+With the DOF split into boundary ``b`` (the first ``n_boundary``) and interior ``i``, the
+interior moves as ``x_i = Psi x_b + Phi eta``:
+
+* constraint modes ``Psi = -K_ii^-1 K_ib``: the static shape of the interior for a unit
+  motion of each boundary DOF, the others held (one sparse factorisation of ``K_ii``, one
+  block solve for all boundary columns);
+* fixed-interface normal modes ``K_ii Phi = M_ii Phi Lambda``, the lowest ``n`` (or all
+  below a frequency), mass-normalised ``Phi^T M_ii Phi = I``, by ARPACK in shift-invert mode
+  about zero, which reuses the same factorisation.
+
+In the coordinates ``[x_b; eta]`` (Craig & Bampton, AIAA J. 6 (1968) 1313; Craig & Kurdila,
+*Fundamentals of Structural Dynamics*, 2nd ed., 2006, section 18.3):
+
+    K_r = [[K_bb + K_bi Psi, 0], [0, Lambda]],
+    M_r = [[M_bb + Psi^T M_ib + M_bi Psi + Psi^T M_ii Psi, (M_bi + Psi^T M_ii) Phi],
+           [sym., I]].
+
+Only ``n_i x (n_b + n)`` dense blocks are formed, never an ``n x n`` one. The reduced model's
+frequencies approach the full model's from above as modes are added (the Ritz subspaces are
+nested), and the subspace holds every static response to boundary motion, so rigid motions
+of the boundary are exact.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+import scipy.sparse as sp
+import scipy.sparse.linalg as sla
+
+from ..errors import ModelError
+from .progress import Steps
+
+#: Interior problems up to this size are solved densely (ARPACK needs k < n).
+DENSE_INTERIOR = 600
+#: Default number of fixed-interface modes.
+DEFAULT_MODES = 20
+
+
+@dataclass(frozen=True, eq=False)
+class CraigBampton:
+    """A Craig–Bampton reduction.
+
+    Attributes
+    ----------
+    K, M : (n_boundary + n_modes) square arrays
+        Reduced stiffness and mass, boundary DOF first, then modal coordinates.
+    n_boundary : int
+    frequency_hz : (n_modes,) array
+        Frequencies of the fixed-interface modes (Hz), ascending.
+    psi, phi : arrays or None
+        Constraint modes (n_i, n_boundary) and normal modes (n_i, n_modes) of the interior
+        (kept only on request, for recovering the solid's motion).
+    """
+
+    K: np.ndarray
+    M: np.ndarray
+    n_boundary: int
+    frequency_hz: np.ndarray
+    psi: np.ndarray | None = None
+    phi: np.ndarray | None = None
+
+    @property
+    def n_modes(self) -> int:
+        return len(self.frequency_hz)
+
+
+def _factor(k_ii: sp.csc_matrix):
+    try:
+        # symmetric positive definite: keep the diagonal pivots and a symmetric ordering
+        lu = sla.splu(k_ii, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                      options={"SymmetricMode": True})
+    except RuntimeError as exc:
+        raise ModelError("the solid is not held when its interface points are fixed "
+                         f"(singular interior stiffness: {exc}); every part of the mesh "
+                         "must be connected to an interface") from None
+    return lu
+
+
+def _normal_modes(k_ii, m_ii, lu, n_modes, fmax):
+    n_i = k_ii.shape[0]
+    want = DEFAULT_MODES if n_modes is None else int(n_modes)
+    if want == 0 and fmax is None:
+        return np.zeros(0), np.zeros((n_i, 0))
+    if n_i <= DENSE_INTERIOR:
+        lam, vec = scipy.linalg.eigh(k_ii.toarray(), m_ii.toarray())
+    else:
+        op = sla.LinearOperator(k_ii.shape, matvec=lu.solve, matmat=lu.solve, dtype=float)
+        v0 = np.random.default_rng(0).standard_normal(n_i)      # reproducible results
+        k = max(1, min(want if want else DEFAULT_MODES, n_i - 2))
+        while True:
+            lam, vec = sla.eigsh(k_ii, k=k, M=m_ii, sigma=0.0, OPinv=op, which="LM", v0=v0)
+            order = np.argsort(lam)
+            lam, vec = lam[order], vec[:, order]
+            top = np.sqrt(max(lam[-1], 0.0)) / (2 * np.pi)
+            if fmax is None or top > fmax or k >= n_i - 2 or (n_modes is not None
+                                                              and k >= n_modes):
+                break
+            k = min(2 * k, n_i - 2)
+    freq = np.sqrt(np.clip(lam, 0.0, None)) / (2 * np.pi)
+    if fmax is None:
+        keep = np.arange(len(lam)) < want
+    else:
+        keep = freq <= fmax
+        if n_modes is not None:
+            keep &= np.arange(len(lam)) < n_modes
+    lam, vec = lam[keep], vec[:, keep]
+    if np.any(lam <= 0):
+        raise ModelError("a fixed-interface mode has zero frequency: the solid is not held "
+                         "when its interface points are fixed")
+    vec = vec / np.sqrt(np.einsum("ij,ij->j", vec, m_ii @ vec))
+    return lam, vec
+
+
+def craig_bampton(k: sp.spmatrix, m: sp.spmatrix, n_boundary: int, n_modes: int | None = None,
+                  fmax: float | None = None, steps: Steps | None = None,
+                  keep_shapes: bool = False) -> CraigBampton:
+    """Reduce ``k``, ``m`` (sparse, symmetric, boundary DOF first) to ``n_boundary`` DOF
+    plus ``n_modes`` fixed-interface modes, or all modes up to ``fmax`` Hz (at most
+    ``n_modes`` if both are given; default 20 modes). ``steps`` reports progress."""
+    steps = steps or Steps()
+    if n_modes is not None and int(n_modes) < 0:
+        raise ModelError(f"n_modes must be >= 0, got {n_modes}")
+    if fmax is not None and not (np.isfinite(fmax) and fmax > 0):
+        raise ModelError(f"fmax must be a frequency > 0 (Hz), got {fmax!r}")
+    k, m = sp.csr_matrix(k), sp.csr_matrix(m)
+    nb = int(n_boundary)
+    k_bb, k_ib = k[:nb, :nb].toarray(), k[nb:, :nb].toarray()
+    m_bb, m_ib = m[:nb, :nb].toarray(), m[nb:, :nb].toarray()
+    k_ii, m_ii = k[nb:, nb:].tocsc(), m[nb:, nb:].tocsr()
+
+    steps.step("factorise interior stiffness")
+    lu = _factor(k_ii)
+    steps.step("constraint modes")
+    psi = -lu.solve(k_ib) if nb else np.zeros((k_ii.shape[0], 0))
+    if not np.all(np.isfinite(psi)):
+        raise ModelError("the solid is not held when its interface points are fixed "
+                         "(the constraint modes are not finite)")
+    steps.step("fixed-interface modes")
+    lam, phi = _normal_modes(k_ii, m_ii, lu, n_modes, fmax)
+    del lu
+
+    steps.step("reduced matrices")
+    m_ii_psi = m_ii @ psi
+    kr_bb = k_bb + k_ib.T @ psi
+    mr_bb = m_bb + psi.T @ m_ib + m_ib.T @ psi + psi.T @ m_ii_psi
+    mr_bn = (m_ib.T + m_ii_psi.T) @ phi
+    nm = len(lam)
+    kr = np.zeros((nb + nm, nb + nm))
+    mr = np.zeros_like(kr)
+    kr[:nb, :nb] = kr_bb
+    kr[nb:, nb:] = np.diag(lam)
+    mr[:nb, :nb] = mr_bb
+    mr[:nb, nb:] = mr_bn
+    mr[nb:, :nb] = mr_bn.T
+    mr[nb:, nb:] = phi.T @ (m_ii @ phi)
+    kr, mr = 0.5 * (kr + kr.T), 0.5 * (mr + mr.T)
+    freq = np.sqrt(lam) / (2 * np.pi)
+    return CraigBampton(kr, mr, nb, freq, psi if keep_shapes else None,
+                        phi if keep_shapes else None)
