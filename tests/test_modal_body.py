@@ -189,6 +189,11 @@ def test_column_example_over_its_height(column):
     screw = res.joint_names.index("z_screw")
     assert np.abs(res.load_N[:, screw]) == pytest.approx(600 * 9.81, rel=1e-6)
     assert np.abs(res.load_N[:, car].sum(axis=1)).max() < 1e-6 * 600 * 9.81
+    # REGRESSION values (docs/modal-bodies.md; they depend on gmsh's mesh, hence 1 %): the
+    # column's first bending mode at Z = 0 and at the top of the travel
+    assert machdyn.modes_at(column, {"Z": 0.0}, n=3).frequency_hz[1] == pytest.approx(
+        85.7, rel=0.01)
+    assert f[-1] == pytest.approx(69.7, rel=0.01)
     st = machdyn.prepare(column)
     part = st.parts["column"]
     r = part.rigid_basis()
