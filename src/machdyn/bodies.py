@@ -38,8 +38,20 @@ def _block_triplets(idx: np.ndarray, k: np.ndarray, m: np.ndarray):
     return r.ravel(), c.ravel(), k.ravel(), m.ravel()
 
 
+class _Numbered:
+    """``stop`` and ``dofs`` of a part from its ``start`` and ``n_dof``."""
+
+    @property
+    def stop(self) -> int:
+        return self.start + self.n_dof
+
+    @property
+    def dofs(self) -> np.ndarray:
+        return np.arange(self.start, self.stop)
+
+
 @dataclass(frozen=True, eq=False)
-class RigidPart:
+class RigidPart(_Numbered):
     """A rigid body: one node at its centre of mass, 6 DOF."""
 
     name: str
@@ -53,14 +65,6 @@ class RigidPart:
     @property
     def nodes(self) -> np.ndarray:
         return self.centre[None, :]
-
-    @property
-    def dofs(self) -> np.ndarray:
-        return np.arange(self.start, self.start + 6)
-
-    @property
-    def stop(self) -> int:
-        return self.start + 6
 
     @property
     def node_dofs(self) -> np.ndarray:
@@ -106,7 +110,7 @@ class Slot:
 
 
 @dataclass(frozen=True, eq=False)
-class BeamPart:
+class BeamPart(_Numbered):
     """A straight beam of equal elements; nodes first, then six bubble DOF per slot."""
 
     name: str
@@ -132,14 +136,6 @@ class BeamPart:
     @property
     def n_dof(self) -> int:
         return 6 * (len(self.nodes) + len(self.slots))
-
-    @property
-    def stop(self) -> int:
-        return self.start + self.n_dof
-
-    @property
-    def dofs(self) -> np.ndarray:
-        return np.arange(self.start, self.stop)
 
     @property
     def node_dofs(self) -> np.ndarray:
@@ -272,7 +268,7 @@ class Rail:
 
 
 @dataclass(frozen=True, eq=False)
-class ModalPart:
+class ModalPart(_Numbered):
     """A reduced flexible body (:class:`~machdyn.reduced.ReducedBody`): its interface nodes'
     DOF first, then its modal coordinates.
 
@@ -308,14 +304,6 @@ class ModalPart:
     @property
     def n_dof(self) -> int:
         return self.reduced.n_dof
-
-    @property
-    def stop(self) -> int:
-        return self.start + self.n_dof
-
-    @property
-    def dofs(self) -> np.ndarray:
-        return np.arange(self.start, self.stop)
 
     def own_matrices(self):
         return _block_triplets(self.dofs, np.asarray(self.reduced.K, float),

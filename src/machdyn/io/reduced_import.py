@@ -1078,15 +1078,13 @@ def _op4_geometry(path: Path, files: _Files):
     return None
 
 
-def read_dmig(path: str | Path, *, stiffness: str | None = None, mass: str | None = None,
-              units=None) -> ReducedBody:
-    """A Nastran punch or bulk file with DMIG stiffness and mass matrices (KAAX, MAAX by
-    default); node coordinates from its GRID cards (or those of ``<name>.asm`` next to it),
-    modal coordinates from its scalar points. ``units`` as in a manifest (default SI)."""
+def _open_pair(path, what: str, units, stiffness, mass):
+    """A matrix file's path, its name for messages, the units, and its stiffness and mass
+    matrices (by name, or the default names)."""
     path = Path(path)
     where = str(path)
     if not path.is_file():
-        _error(where, "the Nastran file does not exist")
+        _error(where, f"{what} does not exist")
     try:
         u = parse_units(units)
     except ValueError as exc:
@@ -1094,6 +1092,15 @@ def read_dmig(path: str | Path, *, stiffness: str | None = None, mass: str | Non
     files = _Files()
     k = files.read(path, stiffness, "stiffness", "its stiffness")
     m = files.read(path, mass, "mass", "its mass")
+    return path, where, u, files, k, m
+
+
+def read_dmig(path: str | Path, *, stiffness: str | None = None, mass: str | None = None,
+              units=None) -> ReducedBody:
+    """A Nastran punch or bulk file with DMIG stiffness and mass matrices (KAAX, MAAX by
+    default); node coordinates from its GRID cards (or those of ``<name>.asm`` next to it),
+    modal coordinates from its scalar points. ``units`` as in a manifest (default SI)."""
+    path, where, u, files, k, m = _open_pair(path, "the Nastran file", units, stiffness, mass)
     order = _order([k.labelled, m.labelled], "nastran", None, None, None, where)
     geom = _dmig_geometry(path, files, k.geometry, order.node_ids)
     n = order.dofs_per_node * len(order.node_ids) + order.n_modes
@@ -1112,17 +1119,7 @@ def read_op4(path: str | Path, *, stiffness: str | None = None, mass: str | None
     MAAX/MAA by default). Which DOF each row is comes from Nastran bulk data: ``bulk``, or
     the files next to ``path`` with the same name (.asm, .pch, .bdf, .dat): GRID cards
     (coordinates), SPOINTs (modal coordinates) and ASET/QSET cards; rows in ascending id."""
-    path = Path(path)
-    where = str(path)
-    if not path.is_file():
-        _error(where, "the OP4 file does not exist")
-    try:
-        u = parse_units(units)
-    except ValueError as exc:
-        _error(where, f"units: {exc}")
-    files = _Files()
-    k = files.read(path, stiffness, "stiffness", "its stiffness")
-    m = files.read(path, mass, "mass", "its mass")
+    path, where, u, files, k, m = _open_pair(path, "the OP4 file", units, stiffness, mass)
     if bulk is not None:
         bulk = Path(bulk)
         if not bulk.is_file():
