@@ -215,3 +215,18 @@ def test_sparse_and_dense_give_the_same_mechanisms(dense):
     res = machdyn.modal(machdyn.assemble(st, machdyn.place(st)), n=10)
     assert res.rigid.sum() == 6
     assert res.mechanisms[0].startswith("body 'beam' is free in translation along X")
+
+
+def test_a_carriage_holds_what_its_reference_holds_while_every_ball_touches():
+    """The shortcut of the operating point's mechanism check: with every ball in contact the
+    tangent holds the five motions of the reference; past lift-off of a row it may not."""
+    from machdyn.mechanism import held_count, stiffness_scale
+
+    law = HertzCarriage.from_kh(2.48e-7, 48, preload=5700.0)
+    ref = law.reference_stiffness()
+    scale = stiffness_scale(ref, 1.0)
+    pressed = np.array([0, 0, -law.interference * 0.5, 0, 0, 0])
+    assert law.holds_as_reference(pressed)
+    assert held_count(law.evaluate(pressed)[1], scale, 1.0) == 5
+    lifted = np.array([0, 0, -law.interference * 3.0, 0, 0, 0])  # lower rows off
+    assert not law.holds_as_reference(lifted)

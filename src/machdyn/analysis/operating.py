@@ -275,6 +275,9 @@ def _known_free(structure: Structure, conns, op: OperatingPoint):
     ell = structure.length_scale
     for i in op.nonlinear:
         c = conns[i]
+        full = getattr(c.law, "holds_as_reference", None)
+        if full is not None and full(op.joints[i].delta):
+            continue
         rows, scale = structure.held[c.joint], structure.held_scale[c.joint]
         if held_count(op.joints[i].stiffness, scale, ell) != rows.shape[0]:
             return None

@@ -488,6 +488,11 @@ class HertzCarriage:
         """
         return self._ref
 
+    def holds_as_reference(self, delta) -> bool:
+        """Whether the tangent at ``delta`` holds every motion the reference holds: every
+        ball still in contact (then the tangent spans what all balls span)."""
+        return bool(np.all(self._G @ _as_delta(delta) + self._a0 > 0))
+
     def approaches(self, delta) -> np.ndarray:
         """Approach of each ball along its contact line (N,) (m); negative means a gap."""
         return self._G @ _as_delta(delta) + self._a0
