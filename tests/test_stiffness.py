@@ -1,0 +1,213 @@
+"""Static stiffness at points (issue 8 item 1) against closed forms.
+
+Cantilever of length L with a force P at its free end (e.g. Timoshenko & Gere, *Mechanics of
+Materials*): bending ``delta = P L^3 / (3 E I)`` (Euler–Bernoulli), plus the shear
+deflection ``P L / (k G A)`` for a Timoshenko beam (k A the shear area); axial
+``delta = P L / (E A)``. The beam elements are exact for end loads, so the checks are tight.
+"""
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+from helpers import STEEL, beam, block, cantilever, free_free, slender_section
+
+import machdyn
+from machdyn.analysis.static import Factorised, gravity_load, point_load
+from machdyn.analysis.stiffness import (
+    deflection,
+    gravity_deflection,
+    pair_load,
+    point_motion,
+    static_stiffness,
+    stiffness_dict,
+)
+from machdyn.sections import rectangle
+
+
+def system_of(model, pose=None):
+    st = machdyn.prepare(model)
+    return machdyn.assemble(st, machdyn.place(st, pose))
+
+
+def with_points(model, *points):
+    return dataclasses.replace(model, points=tuple(model.points) + tuple(points))
+
+
+def test_cantilever_tip_against_closed_form():
+    length, s = 2.0, slender_section()
+    model = with_points(cantilever(length=length, n=10, section=s),
+                        machdyn.Point("tip", "beam", (length, 0, 0)))
+    c = static_stiffness(system_of(model), "tip").compliance_m_per_N
+    e = STEEL.E
+    # local z = global Z (orientation), local y = global Y
+    assert c[0, 0] == pytest.approx(length / (e * s.A), rel=1e-9)
+    assert c[1, 1] == pytest.approx(length**3 / (3 * e * s.Iz), rel=1e-9)
+    assert c[2, 2] == pytest.approx(length**3 / (3 * e * s.Iy), rel=1e-9)
+    assert np.max(np.abs(c - np.diag(np.diag(c)))) < 1e-12 * np.max(np.diag(c))
+
+
+def test_cantilever_example_tip_and_json():
+    st = machdyn.prepare(machdyn.load(machdyn.example_path("cantilever")))
+    system = machdyn.assemble(st, machdyn.place(st))
+    e, w, h, length = 210e9, 0.05, 0.03, 1.0
+    out = json.loads(json.dumps(stiffness_dict(system, "tip", force=[0, 0, -10.0])))
+    d = out["diagonal_um_per_N"]
+    assert d["x"] == pytest.approx(1e6 * length / (e * w * h), rel=1e-9)
+    assert d["y"] == pytest.approx(1e6 * length**3 / (3 * e * h * w**3 / 12), rel=1e-9)
+    assert d["z"] == pytest.approx(1e6 * length**3 / (3 * e * w * h**3 / 12), rel=1e-9)
+    assert out["stiffness_N_per_um"]["z"] == pytest.approx(1 / d["z"], rel=1e-12)
+    assert out["point"] == "tip" and out["relative_to"] is None and out["pose"] == {}
+    assert np.asarray(out["compliance_m_per_N"]).shape == (3, 3)
+    assert out["force_deflection_m"]["z"] == pytest.approx(-10.0 * d["z"] * 1e-6, rel=1e-9)
+    # gravity sags the tip: w = q L^4/(8 E I), q = rho A g (E-B, consistent loads exact)
+    q = 7850 * w * h * 9.81
+    assert out["gravity_deflection_m"]["z"] == pytest.approx(
+        -q * length**4 / (8 * e * w * h**3 / 12), rel=1e-9)
+
+
+def test_paper001_kind_of_study_timoshenko():
+    """Paper 001 applies F = 10 N at the end of its cantilever and reports the shift divided
+    by the force in mm/N. Here: a 1 m steel Timoshenko cantilever, 80 x 60 mm rectangle,
+    10 N in each direction; closed form ``L^3/(3 E I) + L/(k G A)`` (Cowper's k), and
+    ``L/(E A)`` axially."""
+    length, force = 1.0, 10.0
+    sec = rectangle(0.08, 0.06, nu=0.3)
+    b = beam(length=length, n=8, section=sec, theory=machdyn.BeamTheory.TIMOSHENKO)
+    model = machdyn.Model(bodies=(b,),
+                          joints=(machdyn.FixedJoint("clamp", "ground", "beam", (0, 0, 0)),),
+                          points=(machdyn.Point("end", "beam", (length, 0, 0)),))
+    system = system_of(model)
+    mm_per_n = {}
+    for j, name in enumerate("xyz"):
+        f = pair_load(system, "end", force * np.eye(3)[j])
+        mm_per_n[name] = deflection(system, "end", f)[j] / force * 1e3
+    e, g = STEEL.E, STEEL.G
+    expected = {
+        "x": length / (e * sec.A) * 1e3,
+        "y": (length**3 / (3 * e * sec.Iz) + length / (g * sec.Asy)) * 1e3,
+        "z": (length**3 / (3 * e * sec.Iy) + length / (g * sec.Asz)) * 1e3,
+    }
+    for k in "xyz":
+        assert mm_per_n[k] == pytest.approx(expected[k], rel=1e-9)
+    # shear adds a visible part to the Euler–Bernoulli value here
+    assert expected["z"] / (length**3 / (3 * e * sec.Iy) * 1e3) > 1.001
+
+
+def gantry_system(pose, extra=()):
+    model = with_points(machdyn.load(machdyn.example_path()), *extra)
+    st = machdyn.prepare(model)
+    return machdyn.system_at(st, machdyn.place(st, pose))
+
+
+@pytest.mark.parametrize("pose", [{}, {"X": 0.6, "Y": -0.5, "Z": 0.2}])
+def test_gantry_tcp_positive_definite_and_symmetric(pose):
+    ps = static_stiffness(gantry_system(pose), "tcp")
+    c = ps.compliance_m_per_N
+    assert ps.positive_definite
+    assert np.max(np.abs(c - c.T)) <= 1e-9 * np.max(np.abs(c))
+    assert all(v > 0 for v in ps.stiffness_N_per_um.values())
+
+
+def test_maxwell_betti_relative():
+    table = machdyn.Point("table", "beam", (0.8, -0.3, 0.0))  # on the cross beam
+    system = gantry_system({"X": -0.3}, (table,))
+    c = static_stiffness(system, "tcp", relative_to="table").compliance_m_per_N
+    assert np.max(np.abs(c - c.T)) <= 1e-9 * np.max(np.abs(c))
+    assert np.all(np.linalg.eigvalsh(0.5 * (c + c.T)) > 0)
+
+
+def test_relative_equals_difference_of_separate_solves():
+    length = 2.0
+    model = with_points(cantilever(length=length, n=9),  # the mid point is inside an element
+                        machdyn.Point("tip", "beam", (length, 0, 0)),
+                        machdyn.Point("mid", "beam", (1.07, 0, 0)))
+    system = system_of(model)
+    fac = Factorised(system, check=True)
+    st, pl = system.structure, system.placement
+
+    def response(load_at, j):
+        f = point_load(st, pl, load_at, np.eye(3)[j])
+        u = np.asarray(system.expand(fac.solve(system.restrict(f)))).ravel()
+        return point_motion(system, u, "tip")[:3] - point_motion(system, u, "mid")[:3]
+
+    # u_a - u_b under +e_j on a and -e_j on b, from two separate solves
+    diff = np.column_stack([response("tip", j) - response("mid", j) for j in range(3)])
+    rel = static_stiffness(system, "tip", relative_to="mid").compliance_m_per_N
+    assert np.allclose(rel, diff, rtol=1e-10, atol=1e-12 * np.abs(diff).max())
+    ca = static_stiffness(system, "tip").compliance_m_per_N
+    cb = static_stiffness(system, "mid").compliance_m_per_N
+    assert np.all(np.diag(rel) < np.diag(ca)) and np.all(np.diag(rel) > 0)
+    assert np.all(np.diag(cb) < np.diag(ca))
+
+
+def test_force_pair_on_one_rigid_body():
+    a, b = np.array([0.0, -0.36, -0.35]), np.array([0.1, -0.2, 0.3])
+    system = gantry_system({"X": 0.2}, (machdyn.Point("p2", "headstock", tuple(b)),))
+    # along the line through both points: no net force or moment, no deflection at all
+    along = (a - b) / np.linalg.norm(a - b)
+    f = pair_load(system, "tcp", 1e3 * along, relative_to="p2")
+    assert np.max(np.abs(f)) < 1e-9
+    assert np.max(np.abs(deflection(system, "tcp", f, relative_to="p2"))) < 1e-18
+    # across it: the body turns rigidly, u_a - u_b = theta x (a - b), no stretch between them
+    f = pair_load(system, "tcp", [300.0, -200.0, 100.0], relative_to="p2")
+    u = np.asarray(system.expand(Factorised(system).solve(system.restrict(f)))).ravel()
+    rel = point_motion(system, u, "tcp", "p2")
+    theta = point_motion(system, u, "tcp")[3:]
+    assert np.allclose(rel[:3], np.cross(theta, a - b), rtol=1e-9, atol=1e-18)
+    assert abs(rel[:3] @ (a - b)) < 1e-9 * np.linalg.norm(rel[:3]) * np.linalg.norm(a - b)
+
+
+def test_gravity_deflection_matches_solve():
+    system = gantry_system({"Y": 0.4})
+    g = np.array([0.0, 0.0, -9.81])
+    d = gravity_deflection(system, "tcp", gravity=g)
+    f = gravity_load(system.structure, g, system.M)
+    assert np.allclose(d, deflection(system, "tcp", f), rtol=1e-12)
+    assert d[2] < 0
+
+
+def test_mechanism_raises():
+    model = with_points(free_free(n=4), machdyn.Point("end", "beam", (2.0, 0, 0)))
+    with pytest.raises(machdyn.MechanismError):
+        static_stiffness(system_of(model), "end")
+
+
+def test_bad_points():
+    model = with_points(cantilever(n=4), machdyn.Point("tip", "beam", (2.0, 0, 0)),
+                        machdyn.Point("base", "ground", (0, 0, 0)))
+    system = system_of(model)
+    with pytest.raises(machdyn.MachdynError, match="unknown point"):
+        static_stiffness(system, "nowhere")
+    with pytest.raises(machdyn.MachdynError, match="itself"):
+        static_stiffness(system, "tip", relative_to="tip")
+    # a point on the ground does not move: relative to it is the same as absolute
+    rel = static_stiffness(system, "tip", relative_to="base").compliance_m_per_N
+    assert np.allclose(rel, static_stiffness(system, "tip").compliance_m_per_N, rtol=1e-12)
+    out = stiffness_dict(system, "base", with_gravity=False)
+    assert out["stiffness_N_per_um"] == {"x": None, "y": None, "z": None}
+
+
+def test_block_on_spring_compliance():
+    from machdyn.joints.linear import LinearLaw
+
+    k = (1e7, 2e7, 4e7, 1e5, 1e5, 1e5)
+    model = machdyn.Model(bodies=(block("A", 10.0, (0, 0, 0)),),
+                          joints=(machdyn.SpringJoint("s", "ground", "A", (0, 0, 0),
+                                                      LinearLaw(k)),),
+                          points=(machdyn.Point("c", "A", (0, 0, 0)),))
+    c = static_stiffness(system_of(model), "c").compliance_m_per_N
+    assert np.allclose(c, np.diag(1 / np.asarray(k[:3])), rtol=1e-12)
+
+
+def test_sparse_path_same_compliance():
+    model = with_points(cantilever(n=7), machdyn.Point("tip", "beam", (2.0, 0, 0)),
+                        machdyn.Point("mid", "beam", (0.9, 0, 0)))
+    out = []
+    for dense in (True, False):
+        st = machdyn.prepare(model, dense=dense)
+        assert st.dense is dense
+        system = machdyn.assemble(st, machdyn.place(st))
+        out.append(static_stiffness(system, "tip", relative_to="mid").compliance_m_per_N)
+    assert np.allclose(out[0], out[1], rtol=1e-10, atol=1e-12 * np.abs(out[0]).max())
