@@ -251,3 +251,32 @@ def test_broken_pipe_is_quiet():
     proc = subprocess.run(f"{sys.executable} -m machdyn sweep --n 2 | head -1", shell=True,
                           capture_output=True, text=True)
     assert "Traceback" not in proc.stderr and proc.stdout.strip()
+
+
+def test_static_json_and_table(capsys):
+    """`machdyn static`: the gantry's TCP compliance, positive and symmetric; the deflection
+    under a force equals the compliance times the force."""
+    import numpy as np
+
+    assert main(["static", "--json", "--force", "0,0,-1000"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    c = np.array(info["compliance_m_per_N"])
+    assert np.allclose(c, c.T, rtol=1e-9, atol=1e-12 * np.abs(c).max())
+    assert np.all(np.linalg.eigvalsh(0.5 * (c + c.T)) > 0)
+    d = info["force_deflection_m"]
+    assert [d["x"], d["y"], d["z"]] == pytest.approx(c @ [0, 0, -1000.0], rel=1e-9)
+    assert info["stiffness_N_per_um"]["z"] == pytest.approx(
+        1e-6 / info["diagonal_um_per_N"]["z"] * 1e6, rel=1e-12)
+    assert main(["static", "--at", "nowhere"]) == 2
+    assert "unknown point 'nowhere'" in capsys.readouterr().err
+    assert main(["static", "--force", "1,nan,0"]) == 2
+
+
+def test_modes_json_carries_energy_shares(capsys):
+    assert main(["modes", "--n", "3", "--json"]) == 0
+    modes = json.loads(capsys.readouterr().out)["modes"]
+    for m in modes:
+        assert sum(m["strain_energy"].values()) == pytest.approx(1.0, abs=1e-9)
+        assert sum(m["kinetic_energy"].values()) == pytest.approx(1.0, abs=1e-12)
+        assert m["most_strain_energy"] == max(m["strain_energy"], key=m["strain_energy"].get)
+    assert modes[2]["most_strain_energy"] == "x_screw"  # the headstock's X mode

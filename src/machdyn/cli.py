@@ -232,8 +232,15 @@ def cmd_modes(args) -> int:
     model, _ = _model(args.model)
     structure = prepare(model)
     placement = place(structure, pose)
-    result = modal(system_at(structure, placement, stiffness, gravity, loads), n=args.n)
+    system = system_at(structure, placement, stiffness, gravity, loads)
+    result = modal(system, n=args.n)
     info = modal_summary(result)
+    from .analysis.energy import energy_shares
+
+    shares = energy_shares(system, result)
+    for i, m in enumerate(info["modes"]):
+        m.update(shares.as_dict(i))
+        m["most_strain_energy"] = None if m["rigid"] else shares.largest_strain(i)
     for text in result.warnings:
         warn(text)
     if args.json:
@@ -245,14 +252,54 @@ def cmd_modes(args) -> int:
 
     con = Console()
     where = _pose_text(info["pose"]) if info["pose"] else "no axes"
-    t = Table("mode", "frequency (Hz)", "label",
+    t = Table("mode", "frequency (Hz)", "label", "most strain energy",
               title=escape(f"{model.name}: modes at {where} ({info['dof']} DOF, "
                            f"{info['solver']})"))
     for m in info["modes"]:
-        t.add_row(str(m["index"]), f"{m['frequency_hz']:.2f}", escape(m["label"]))
+        top = m["most_strain_energy"]
+        where_e = "" if top is None else f"{top} ({100 * m['strain_energy'][top]:.0f} %)"
+        t.add_row(str(m["index"]), f"{m['frequency_hz']:.2f}", escape(m["label"]),
+                  escape(where_e))
     con.print(t)
     for text in info["mechanisms"]:
         con.print(f"[yellow]mechanism:[/yellow] {escape(text)}")
+    return 0
+
+
+def cmd_static(args) -> int:
+    from .analysis.operating import Stiffness, system_at
+    from .analysis.stiffness import stiffness_dict
+
+    gravity = None if args.gravity is None else _numbers(
+        args.gravity, (3,), "--gravity", "3 numbers GX,GY,GZ (m/s^2), e.g. 0,0,-9.81")
+    force = None if not args.force else _numbers(
+        args.force, (3,), "--force", "3 numbers FX,FY,FZ (N), e.g. 0,0,-1000")
+    model, _ = _model(args.model)
+    structure = prepare(model)
+    placement = place(structure, parse_pose(args.pose))
+    system = system_at(structure, placement, Stiffness(args.stiffness), gravity)
+    info = stiffness_dict(system, args.at, args.relative_to, force=force, gravity=gravity)
+    if args.json:
+        print(json.dumps(info, indent=2))
+        return 0
+    from rich.console import Console
+    from rich.markup import escape
+    from rich.table import Table
+
+    rel = f" relative to {info['relative_to']}" if info["relative_to"] else ""
+    cols = ["direction", "compliance (µm/N)", "stiffness (N/µm)", "under gravity (µm)"]
+    if force is not None:
+        cols.append("under the force (µm)")
+    t = Table(*cols, title=escape(f"{model.name}: static stiffness at {info['point']}{rel}, "
+                                  f"{_pose_text(info['pose'])}"))
+    for d in ("x", "y", "z"):
+        k = info["stiffness_N_per_um"][d]
+        row = [d, f"{info['diagonal_um_per_N'][d]:.5g}", "inf" if k is None else f"{k:.4g}",
+               f"{1e6 * info['gravity_deflection_m'][d]:.4g}"]
+        if force is not None:
+            row.append(f"{1e6 * info['force_deflection_m'][d]:.4g}")
+        t.add_row(*row)
+    Console().print(t)
     return 0
 
 
@@ -371,6 +418,24 @@ def _parser() -> argparse.ArgumentParser:
     _operating_options(m)
     m.add_argument("--json", action="store_true", help="print JSON to stdout")
     m.set_defaults(func=cmd_modes)
+    st = sub.add_parser("static", help="static stiffness and deflection at a point, "
+                                       "absolute or relative to another point")
+    st.add_argument("model", nargs="?", help="model file (YAML); default: built-in gantry")
+    st.add_argument("--pose", help="axis positions in metres, e.g. X=0.2,Z=-0.1")
+    st.add_argument("--at", default="tcp", help="the point (default tcp)")
+    st.add_argument("--relative-to", dest="relative_to", metavar="POINT",
+                    help="a second point (the workpiece, the table): compliance of the "
+                         "relative motion under equal and opposite forces")
+    st.add_argument("--force", metavar="FX,FY,FZ",
+                    help="a force (N) on --at (and the opposite one on --relative-to): the "
+                         "deflection it gives")
+    st.add_argument("--stiffness", choices=["load", "ideal"], default="load",
+                    help="joints at the operating point under gravity (load, default) or at "
+                         "zero load (ideal)")
+    st.add_argument("--gravity", metavar="GX,GY,GZ", help="gravity (m/s^2) instead of the "
+                                                          "model's")
+    st.add_argument("--json", action="store_true", help="print JSON to stdout")
+    st.set_defaults(func=cmd_static)
     w = sub.add_parser("sweep", help="operating point and modes over many poses, modes "
                                      "tracked by MAC")
     w.add_argument("model", nargs="?", help="model file (YAML); default: built-in gantry "
