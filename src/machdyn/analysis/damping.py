@@ -1,0 +1,267 @@
+"""Damping: the model (a small frozen strategy object), the damping matrix and complex modes.
+
+A :class:`Damping` combines three independent parts, each optional:
+
+- **modal damping ratios** ``zeta`` (one global ratio) and ``per_mode`` (ratios of the first
+  elastic modes, in the order of :func:`machdyn.modal`; modes beyond the list take
+  ``zeta``). In a modal superposition mode ``r`` gets the modal damping ``2 zeta_r omega_r``;
+  as a matrix (direct solution, complex modes) it is
+  ``C_modal = M_r Phi_r diag(2 zeta_r omega_r) Phi_r' M_r`` over the computed modes (modes
+  not computed are then undamped by this part);
+- **Rayleigh damping** ``C = alpha M + beta K`` (``alpha`` 1/s, ``beta`` s), or from two
+  frequencies and ratios (:meth:`Damping.rayleigh_from`) by
+  ``zeta_i = alpha / (2 omega_i) + beta omega_i / 2``;
+- **discrete dampers in joints**: a 6-vector of joint-frame damping coefficients per
+  connection (N s/m and N m s/rad, ordered as the joint's relative motion), assembled like
+  joint stiffness, ``B' C_j B`` over the connection's DOF. A connection takes the vector
+  given for its own name, else for its joint's name, else (``law_damping=True``) the
+  ``damping`` of its law (a spring's :class:`~machdyn.joints.linear.LinearLaw`).
+
+Rayleigh and modal damping are proportional (the undamped modes stay the modes); joint
+dampers in general are not: the complex modes of :func:`complex_modes` then give damped
+frequencies and damping ratios.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg as la
+import scipy.sparse as sp
+
+from ..errors import MachdynError
+from ..system import System, add_triplets
+
+#: Largest reduced DOF count for the dense state-space eigenproblem (2n x 2n).
+COMPLEX_MODES_MAX_DOF = 3000
+
+
+def _six(name: str, values) -> tuple[float, ...]:
+    v = np.asarray(values, dtype=float).ravel()
+    if v.size != 6 or not np.all(np.isfinite(v)) or np.any(v < 0):
+        raise MachdynError(f"damping of {name!r}: six finite coefficients >= 0 "
+                           f"(N s/m, N m s/rad) are needed, got {values!r}")
+    return tuple(float(x) for x in v)
+
+
+@dataclass(frozen=True)
+class Damping:
+    """A damping model; see the module docstring. ``joints`` maps connection or joint names
+    to six joint-frame coefficients (N s/m, N m s/rad); it is stored as sorted pairs."""
+
+    zeta: float = 0.0
+    per_mode: tuple[float, ...] = ()
+    alpha: float = 0.0
+    beta: float = 0.0
+    joints: tuple = field(default=())
+    law_damping: bool = True
+
+    def __post_init__(self):
+        for name in ("zeta", "alpha", "beta"):
+            v = float(getattr(self, name))
+            if not np.isfinite(v) or v < 0:
+                raise MachdynError(f"damping {name} must be finite and >= 0, got {v}")
+            object.__setattr__(self, name, v)
+        per = tuple(float(z) for z in self.per_mode)
+        if any(not np.isfinite(z) or z < 0 for z in per):
+            raise MachdynError(f"modal damping ratios must be finite and >= 0, got {per}")
+        object.__setattr__(self, "per_mode", per)
+        items = self.joints.items() if isinstance(self.joints, dict) else self.joints
+        object.__setattr__(self, "joints",
+                           tuple(sorted((str(k), _six(str(k), v)) for k, v in items)))
+
+    # ------------------------------------------------------------ constructors
+    @classmethod
+    def modal(cls, zeta: float = 0.0, per_mode=()) -> Damping:
+        """Modal damping: ratio ``zeta`` for every mode, ``per_mode`` for the first ones."""
+        return cls(zeta=zeta, per_mode=tuple(per_mode))
+
+    @classmethod
+    def rayleigh(cls, alpha: float, beta: float) -> Damping:
+        """``C = alpha M + beta K`` (alpha in 1/s, beta in s)."""
+        return cls(alpha=alpha, beta=beta)
+
+    @classmethod
+    def rayleigh_from(cls, f1_hz: float, zeta1: float, f2_hz: float, zeta2: float) -> Damping:
+        """Rayleigh damping with ratio ``zeta1`` at ``f1_hz`` and ``zeta2`` at ``f2_hz``:
+        the solution of ``zeta_i = alpha / (2 w_i) + beta w_i / 2``,
+        ``alpha = 2 w1 w2 (zeta1 w2 - zeta2 w1) / (w2^2 - w1^2)``,
+        ``beta = 2 (zeta2 w2 - zeta1 w1) / (w2^2 - w1^2)``."""
+        w1, w2 = 2 * np.pi * float(f1_hz), 2 * np.pi * float(f2_hz)
+        if not (w1 > 0 and w2 > 0) or w1 == w2:
+            raise MachdynError("Rayleigh damping needs two different positive frequencies, "
+                               f"got {f1_hz} and {f2_hz} Hz")
+        d = w2**2 - w1**2
+        alpha = 2 * w1 * w2 * (zeta1 * w2 - zeta2 * w1) / d
+        beta = 2 * (zeta2 * w2 - zeta1 * w1) / d
+        if alpha < 0 or beta < 0:
+            raise MachdynError(f"these ratios give negative Rayleigh coefficients "
+                               f"(alpha {alpha:.3g} 1/s, beta {beta:.3g} s)")
+        return cls(alpha=alpha, beta=beta)
+
+    @classmethod
+    def dampers(cls, joints: dict, law_damping: bool = True) -> Damping:
+        """Discrete dampers only: ``{connection or joint name: 6 coefficients}``."""
+        return cls(joints=joints, law_damping=law_damping)
+
+    # ------------------------------------------------------------ queries
+    @property
+    def has_modal(self) -> bool:
+        return self.zeta > 0 or any(z > 0 for z in self.per_mode)
+
+    def ratios(self, n: int) -> np.ndarray:
+        """Modal damping ratios of the first ``n`` elastic modes (the modal part only)."""
+        z = np.full(n, self.zeta)
+        k = min(n, len(self.per_mode))
+        z[:k] = self.per_mode[:k]
+        return z
+
+    def rayleigh_ratio(self, omega) -> np.ndarray:
+        """``alpha / (2 omega) + beta omega / 2`` (inf at omega = 0 where alpha > 0)."""
+        w = np.asarray(omega, dtype=float)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(w > 0, self.alpha / (2 * np.where(w > 0, w, 1.0)) + self.beta * w / 2,
+                            np.inf if self.alpha > 0 else 0.0)
+
+    def joint_coefficients(self, connection) -> np.ndarray | None:
+        """The six joint-frame coefficients of one connection, or None when it has none."""
+        table = dict(self.joints)
+        v = table.get(connection.name, table.get(connection.joint))
+        if v is None and self.law_damping:
+            v = getattr(connection.law, "damping", None)
+        if v is None:
+            return None
+        v = np.asarray(v, dtype=float)
+        return v if np.any(v) else None
+
+
+NONE = Damping()
+
+
+def _joint_triplets(system: System, damping: Damping):
+    rows, cols, vals = [], [], []
+    for c in system.placement.connections:
+        d = damping.joint_coefficients(c) if c.dofs.size else None
+        if d is None:
+            continue
+        r, cc = c.block_index
+        rows.append(r), cols.append(cc)
+        vals.append((c.B.T @ (d[:, None] * c.B)).ravel())
+    if not rows:
+        e = np.zeros(0, dtype=int)
+        return e, e, np.zeros(0)
+    return np.concatenate(rows), np.concatenate(cols), np.concatenate(vals)
+
+
+def damping_matrix(system: System, damping: Damping) -> np.ndarray | sp.csr_matrix:
+    """The viscous damping matrix ``alpha M + beta K + sum B' C_j B`` over the full DOF space
+    (N s/m; dense or CSR like ``system.K``). The modal part is not in it (it needs modes:
+    see :func:`modal_damping_matrix`)."""
+    base = damping.alpha * system.M + damping.beta * system.K
+    if not sp.issparse(base):
+        base = np.asarray(base, dtype=float)
+    else:
+        base = sp.csr_matrix(base)
+    return add_triplets(base, *_joint_triplets(system, damping))
+
+
+def reduce(system: System, c_full):
+    """``T' C T`` (``C`` when there are no rigid joints)."""
+    if system.T is None:
+        return c_full
+    t = system.T
+    return t.T @ c_full @ t
+
+
+def modal_damping_matrix(system: System, damping: Damping, modes) -> np.ndarray:
+    """Reduced matrix of the modal part, ``M_r Phi_r diag(2 zeta_r omega_r) Phi_r' M_r``,
+    over the elastic modes of ``modes`` (a :class:`~machdyn.analysis.modal.ModalResult`);
+    it gives mode r exactly the ratio ``zeta_r`` and leaves the others' undamped."""
+    mr = system.reduced()[0]
+    elastic = ~modes.rigid
+    phi = system.coordinates(modes.shapes[:, elastic])
+    coef = 2 * damping.ratios(int(elastic.sum())) * modes.omega[elastic]
+    mphi = np.asarray(mr @ phi)
+    return (mphi * coef) @ mphi.T
+
+
+def reduced_damping(system: System, damping: Damping, modes=None):
+    """``C_r = T' C T`` plus, with modal ratios, the modal part over ``modes`` (needed then).
+    Dense or sparse like the system; dense when a modal part is added to a sparse one."""
+    cr = reduce(system, damping_matrix(system, damping))
+    if damping.has_modal:
+        if modes is None:
+            raise MachdynError("modal damping ratios need the modes (pass modes=)")
+        extra = modal_damping_matrix(system, damping, modes)
+        cr = (cr.toarray() if sp.issparse(cr) else cr) + extra
+    return cr
+
+
+# ---------------------------------------------------------------- complex modes
+@dataclass(frozen=True)
+class ComplexModes:
+    """Modes of ``M q'' + C q' + K q = 0`` from the state-space eigenproblem.
+
+    Each underdamped mode is a conjugate pair ``lambda = -zeta w_n +- i w_n sqrt(1-zeta^2)``
+    of which the one with positive imaginary part is kept: ``natural_frequency_hz`` is
+    ``|lambda| / 2 pi``, ``damping_ratio`` ``-Re(lambda) / |lambda|``, ``frequency_hz`` the
+    damped frequency ``Im(lambda) / 2 pi``; ascending in ``frequency_hz``. ``shapes``
+    (n_dof, n) complex are the displacement parts over the full DOF space.
+    ``real_roots`` are the real eigenvalues (1/s): overdamped motions and, at 0, free ones.
+    """
+
+    frequency_hz: np.ndarray
+    natural_frequency_hz: np.ndarray
+    damping_ratio: np.ndarray
+    eigenvalues: np.ndarray
+    shapes: np.ndarray
+    real_roots: np.ndarray
+
+
+def complex_modes(system: System, damping: Damping, modes=None, cr=None,
+                  n: int | None = None) -> ComplexModes:
+    """Complex modes of ``(M_r, C_r, K_r)``, dense, from the first-order form
+
+        [[0, I], [-K, -C]] z = lambda [[I, 0], [0, M]] z,   z = [q; lambda q],
+
+    which is ``(lambda^2 M + lambda C + K) q = 0`` (scipy.linalg.eig of the 2n pencil;
+    massless DOF give infinite eigenvalues and are dropped). ``cr`` may pass ``C_r``;
+    ``modes`` is needed for a modal part. ``n`` keeps the lowest ``n`` modes.
+    """
+    from ..mechanism import free_motions
+
+    mr, kr = system.reduced()
+    size = kr.shape[0]
+    if size > COMPLEX_MODES_MAX_DOF:
+        raise MachdynError(f"complex modes are dense: {size} DOF is more than "
+                           f"{COMPLEX_MODES_MAX_DOF}")
+    if cr is None:
+        cr = reduced_damping(system, damping, modes)
+    dense = [x.toarray() if sp.issparse(x) else np.asarray(x, dtype=float)
+             for x in (mr, kr, cr)]
+    m, k, c = dense
+    free = system.free or free_motions(system)
+    held = system.coordinates(free.massless)
+    if held.shape[1]:
+        k = k + held @ held.T
+    eye, zero = np.eye(size), np.zeros((size, size))
+    a = np.block([[zero, eye], [-k, -c]])
+    b = np.block([[eye, zero], [zero, m]])
+    lam, vec = la.eig(a, b)
+    finite = np.isfinite(lam)
+    lam, vec = lam[finite], vec[:, finite]
+    scale = np.abs(lam).max(initial=1.0)
+    tol = 1e-10 * scale
+    real = np.abs(lam.imag) <= tol
+    real_roots = np.sort(lam[real].real)
+    up = lam.imag > tol
+    lam, vec = lam[up], vec[:size, up]
+    order = np.argsort(lam.imag)
+    lam, vec = lam[order], vec[:, order]
+    if n is not None:
+        lam, vec = lam[:n], vec[:, :n]
+    wn = np.abs(lam)
+    shapes = np.asarray(system.expand(vec))
+    return ComplexModes(lam.imag / (2 * np.pi), wn / (2 * np.pi), -lam.real / wn, lam,
+                        shapes, real_roots)

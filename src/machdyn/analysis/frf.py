@@ -1,0 +1,338 @@
+"""Frequency response functions (receptance, m/N) between named points and directions.
+
+A :class:`Channel` is a point and a direction (``x, y, z`` translations, ``rx, ry, rz``
+rotations, global frame), absolute or relative to a second point. As an output it reads
+``u_a - u_b`` (``u_b`` = 0 when absolute); as an input it is a unit force (moment) at ``a``
+and the equal and opposite one at ``b`` (as cutting forces act between tool and workpiece).
+Both are the same full-space vector ``s = s_a - s_b`` with ``s_p[dofs] = G[d, :]``, so
+``H_oi = s_o' (K - w^2 M + i w C)^-1 s_i`` (reduced by ``T``), in m/N (rad/(N m) for
+rotations), arrays ``H[out, in, freq]``.
+
+Two methods:
+
+- ``"modal"``: superposition of the mass-normalised modes of :func:`machdyn.modal`,
+  ``H = sum_r phi_o,r phi_i,r / (w_r^2 - w^2 + i w c_r)`` with the modal damping
+  ``c_r = 2 zeta_r w_r + alpha + beta w_r^2 + phi_r' C_j phi_r`` (the last term, joint
+  dampers projected on the mode, is exact only for proportional dampers), plus the static
+  **residual** of the truncated modes, ``s_o' K^-1 s_i - sum_r phi_o,r phi_i,r / w_r^2``
+  (exact static compliance from the factorised ``K_r``, minus the kept modes' static part),
+  added at every frequency. Without the residual, ``H(0)`` misses the truncated modes' part.
+- ``"direct"``: ``(K_r - w^2 M_r + i w C_r) x = T' s_i`` solved at each frequency (dense LU
+  or sparse SuperLU), exact for any damping; a modal part of the damping becomes
+  ``M_r Phi diag(2 zeta w) Phi' M_r`` over the computed modes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as la
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from ..errors import MachdynError
+from ..system import System
+from .damping import NONE, Damping, damping_matrix, reduced_damping
+
+DIRECTIONS = ("x", "y", "z", "rx", "ry", "rz")
+
+
+@dataclass(frozen=True)
+class Channel:
+    """A point and a direction, absolute or relative to ``relative_to``."""
+
+    point: str
+    direction: str
+    relative_to: str | None = None
+
+    def __post_init__(self):
+        d = str(self.direction).lower()
+        if d not in DIRECTIONS:
+            raise MachdynError(f"unknown direction {self.direction!r}; use one of "
+                               f"{', '.join(DIRECTIONS)}")
+        object.__setattr__(self, "direction", d)
+
+    @property
+    def name(self) -> str:
+        """``tcp:x`` or ``tcp-table:x`` (relative)."""
+        rel = f"-{self.relative_to}" if self.relative_to else ""
+        return f"{self.point}{rel}:{self.direction}"
+
+    @property
+    def index(self) -> int:
+        return DIRECTIONS.index(self.direction)
+
+
+def channel_vector(system: System, channel: Channel) -> np.ndarray:
+    """The full-space vector ``s`` of a channel (see the module docstring)."""
+    pts = system.placement.points
+    s = np.zeros(system.n_dof)
+    for name, sign in ((channel.point, 1.0), (channel.relative_to, -1.0)):
+        if name is None:
+            continue
+        if name not in pts:
+            raise MachdynError(f"unknown point {name!r}; the model's points are {sorted(pts)}")
+        a = pts[name]
+        np.add.at(s, a.dofs, sign * a.G[channel.index])
+    return s
+
+
+def frequency_lines(fmax_hz: float, lines: int) -> np.ndarray:
+    """``lines + 1`` frequencies 0, df, ..., fmax (Hz) with ``df = fmax / lines``, as an
+    analyser's baseband (512 Hz and 1024 lines: 0.5 Hz steps)."""
+    if not (np.isfinite(fmax_hz) and fmax_hz > 0) or int(lines) < 1:
+        raise MachdynError(f"need fmax > 0 Hz and lines >= 1, got {fmax_hz} and {lines}")
+    return np.arange(int(lines) + 1) * (float(fmax_hz) / int(lines))
+
+
+@dataclass(frozen=True)
+class FRF:
+    """Receptance ``H[out, in, freq]`` (m/N, complex) at ``frequency_hz`` (f,).
+
+    ``mode_frequency_hz`` are the undamped modes used or computed (for the mode that sets
+    the dynamic stiffness); ``notes`` say what was left out (e.g. no residual)."""
+
+    frequency_hz: np.ndarray
+    H: np.ndarray
+    outputs: tuple[Channel, ...]
+    inputs: tuple[Channel, ...]
+    method: str
+    mode_frequency_hz: np.ndarray | None = None
+    notes: tuple[str, ...] = ()
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """CSV columns: ``frequency_hz``, then per pair ``<out>/<in>_re_m_per_N``,
+        ``_im_m_per_N``, ``_mag_m_per_N`` and ``_phase_deg`` (names as :attr:`Channel.name`)."""
+        cols = {"frequency_hz": np.asarray(self.frequency_hz, float)}
+        for o, co in enumerate(self.outputs):
+            for i, ci in enumerate(self.inputs):
+                h, key = self.H[o, i], f"{co.name}/{ci.name}"
+                cols[f"{key}_re_m_per_N"] = h.real
+                cols[f"{key}_im_m_per_N"] = h.imag
+                cols[f"{key}_mag_m_per_N"] = np.abs(h)
+                cols[f"{key}_phase_deg"] = np.degrees(np.angle(h))
+        return cols
+
+    def to_json(self) -> dict:
+        """``{"method", "frequency_hz": [f], "outputs": [name], "inputs": [name], "notes",
+        "frf": [{"output", "input", "re_m_per_N": [f], "im_m_per_N": [f]}],
+        "dynamic_stiffness": [{"channel", "min_N_per_m", "frequency_hz", "mode",
+        "mode_frequency_hz"}]}`` (non-finite values as null)."""
+        def fin(a):
+            return [float(x) if np.isfinite(x) else None for x in np.asarray(a, float)]
+
+        pairs = [{"output": co.name, "input": ci.name, "re_m_per_N": fin(self.H[o, i].real),
+                  "im_m_per_N": fin(self.H[o, i].imag)}
+                 for o, co in enumerate(self.outputs) for i, ci in enumerate(self.inputs)]
+        ds = [{"channel": d.channel.name, "min_N_per_m": d.min_N_per_m,
+               "frequency_hz": d.frequency_hz, "mode": d.mode,
+               "mode_frequency_hz": d.mode_frequency_hz} for d in dynamic_stiffness(self)]
+        return {"method": self.method, "frequency_hz": fin(self.frequency_hz),
+                "outputs": [c.name for c in self.outputs],
+                "inputs": [c.name for c in self.inputs], "notes": list(self.notes),
+                "frf": pairs, "dynamic_stiffness": ds}
+
+    def at(self, output: Channel | str, input: Channel | str | None = None) -> np.ndarray:
+        """The FRF (f,) of one pair, by channel or channel name (input default: output)."""
+        o = _find(self.outputs, output)
+        i = _find(self.inputs, output if input is None else input)
+        return self.H[o, i]
+
+
+def _find(channels, c) -> int:
+    names = [x.name for x in channels]
+    key = c.name if isinstance(c, Channel) else c
+    if key not in names:
+        raise MachdynError(f"no channel {key!r}; there are {names}")
+    return names.index(key)
+
+
+def _held_stiffness(system: System):
+    """``K_r`` with the free motions without inertia held (unit stiffness on them)."""
+    from ..mechanism import free_motions
+
+    kr = system.reduced()[1]
+    free = system.free or free_motions(system)
+    held = system.coordinates(free.massless)
+    if held.shape[1]:
+        add = held @ held.T
+        kr = kr + (sp.csr_matrix(add) if sp.issparse(kr) else add)
+    return kr, free
+
+
+def static_compliance(system: System, outputs, inputs) -> np.ndarray:
+    """``s_o' K^-1 s_i`` (out, in) from the factorised reduced stiffness (m/N)."""
+    from .static import Factorised
+
+    kr, _ = _held_stiffness(system)
+    fac = Factorised(system, kr=kr)
+    si = np.column_stack([system.restrict(channel_vector(system, c)) for c in inputs])
+    so = np.column_stack([system.restrict(channel_vector(system, c)) for c in outputs])
+    x = fac.solve(si)
+    return so.T @ np.asarray(x).reshape(si.shape)
+
+
+def _channels(system: System, xs) -> tuple[Channel, ...]:
+    """Channels from ``Channel`` objects or names ``point:dir`` / ``point-other:dir`` (a
+    name with a '-' that is itself a point is read as that point)."""
+    out = []
+    for x in xs:
+        if isinstance(x, Channel):
+            out.append(x)
+            continue
+        if ":" not in str(x):
+            raise MachdynError(f"a channel is 'point:direction', got {x!r}")
+        p, d = str(x).rsplit(":", 1)
+        rel = None
+        if p not in system.placement.points and "-" in p:
+            p, rel = p.split("-", 1)
+        out.append(Channel(p, d, rel))
+    return tuple(out)
+
+
+def frf(system: System, outputs, inputs=None, frequency_hz=None, *, method: str = "modal",
+        damping: Damping = NONE, modes=None, n_modes: int = 30,
+        residual: bool = True) -> FRF:
+    """Receptance between channels (``Channel`` or names ``"tcp:x"``, ``"tcp-table:x"``).
+
+    ``inputs`` default to ``outputs`` (direct and cross FRFs). ``modes`` may pass a
+    :class:`~machdyn.analysis.modal.ModalResult` of this system; otherwise ``n_modes`` are
+    computed (always for ``"modal"``, for ``"direct"`` only when the damping has a modal
+    part). See the module docstring for the formulas.
+    """
+    outs = _channels(system, outputs)
+    ins = outs if inputs is None else _channels(system, inputs)
+    if not outs or not ins:
+        raise MachdynError("an FRF needs at least one output and one input")
+    f = np.asarray(frequency_hz, dtype=float).ravel()
+    if f.size == 0 or not np.all(np.isfinite(f)) or np.any(f < 0):
+        raise MachdynError("FRF frequencies must be finite and >= 0 Hz")
+    if method not in ("modal", "direct"):
+        raise MachdynError(f"unknown FRF method {method!r}; use 'modal' or 'direct'")
+    if modes is None and (method == "modal" or damping.has_modal):
+        from .modal import modal
+
+        modes = modal(system, n_modes, label=False, check=False)
+    if method == "modal":
+        return _modal_frf(system, outs, ins, f, damping, modes, residual)
+    return _direct_frf(system, outs, ins, f, damping, modes)
+
+
+def _modal_frf(system, outs, ins, f, damping, modes, residual) -> FRF:
+    w = 2 * np.pi * f
+    phi = modes.shapes
+    so = np.column_stack([channel_vector(system, c) for c in outs])
+    si = np.column_stack([channel_vector(system, c) for c in ins])
+    po, pi = so.T @ phi, si.T @ phi  # (out, r), (in, r)
+    wr = modes.omega.copy()
+    wr[modes.rigid] = 0.0
+    elastic = ~modes.rigid
+    c = np.zeros(wr.size)
+    c[elastic] = 2 * damping.ratios(int(elastic.sum())) * wr[elastic]
+    c += damping.alpha + damping.beta * wr**2
+    if damping.joints or damping.law_damping:
+        cj = damping_matrix(system, Damping(joints=damping.joints,
+                                            law_damping=damping.law_damping))
+        c += np.einsum("ir,ir->r", phi, np.asarray(cj @ phi))
+    denom = wr[:, None] ** 2 - w[None, :] ** 2 + 1j * w[None, :] * c[:, None]  # (r, f)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        h = np.einsum("or,ir,rf->oif", po, pi, 1.0 / denom)
+    notes = []
+    if residual:
+        if modes.rigid.any():
+            notes.append("no residual: the system has free motions (K is singular)")
+        else:
+            static_part = np.einsum("or,ir,r->oi", po, pi, 1.0 / wr**2)
+            h = h + (static_compliance(system, outs, ins) - static_part)[:, :, None]
+    else:
+        notes.append("no residual compensation of the truncated modes")
+    return FRF(f, h, outs, ins, "modal", modes.frequency_hz.copy(), tuple(notes))
+
+
+def _direct_frf(system, outs, ins, f, damping, modes) -> FRF:
+    mr = system.reduced()[0]
+    kr, _ = _held_stiffness(system)
+    cr = reduced_damping(system, damping, modes)
+    so = np.column_stack([system.restrict(channel_vector(system, c)) for c in outs])
+    si = np.column_stack([system.restrict(channel_vector(system, c)) for c in ins])
+    h = np.empty((len(outs), len(ins), f.size), dtype=complex)
+    sparse = sp.issparse(kr) and sp.issparse(cr)
+    if not sparse:
+        m, k, cc = (x.toarray() if sp.issparse(x) else np.asarray(x, float) for x in (mr, kr, cr))
+    else:
+        m, k, cc = (sp.csc_matrix(x) for x in (mr, kr, cr))
+    for j, fj in enumerate(f):
+        w = 2 * np.pi * fj
+        z = k - w * w * m + 1j * w * cc
+        try:
+            if sparse:
+                x = spla.splu(sp.csc_matrix(z)).solve(si.astype(complex))
+            else:
+                x = la.lu_solve(la.lu_factor(z, check_finite=False), si, check_finite=False)
+        except (RuntimeError, la.LinAlgError, ValueError):
+            x = np.full(si.shape, np.nan + 0j)
+        h[:, :, j] = so.T @ x
+    mf = None if modes is None else modes.frequency_hz.copy()
+    return FRF(f, h, outs, ins, "direct", mf)
+
+
+def point_frf(system: System, at: str, directions=("x",), *, response_at: str | None = None,
+              relative_to: str | None = None, fmax_hz: float = 512.0, lines: int = 1024,
+              method: str = "modal", damping: Damping = NONE, modes=None,
+              n_modes: int = 30, residual: bool = True) -> FRF:
+    """The FRF of the ``machdyn frf`` command: inputs at ``at`` (relative to ``relative_to``)
+    in each of ``directions``, outputs at ``response_at`` (default ``at``, relative to the
+    same point) in the same directions; direct and cross between the directions, on
+    :func:`frequency_lines` ``(fmax_hz, lines)``."""
+    dirs = [directions] if isinstance(directions, str) else list(directions)
+    ins = [Channel(at, d, relative_to) for d in dirs]
+    outs = ins if response_at in (None, at) else [Channel(response_at, d, relative_to)
+                                                  for d in dirs]
+    return frf(system, outs, ins, frequency_lines(fmax_hz, lines), method=method,
+               damping=damping, modes=modes, n_modes=n_modes, residual=residual)
+
+
+# ---------------------------------------------------------------- dynamic stiffness
+@dataclass(frozen=True)
+class DynamicStiffness:
+    """Minimum over frequency of ``|1 / H_dd|`` (N/m) of one direct channel, the frequency
+    (Hz) where it occurs and the nearest mode (1-based, in the order of the modes given)."""
+
+    channel: Channel
+    min_N_per_m: float
+    frequency_hz: float
+    mode: int | None
+    mode_frequency_hz: float | None
+
+
+def dynamic_stiffness(result: FRF, mode_frequency_hz=None) -> tuple[DynamicStiffness, ...]:
+    """The minimum dynamic stiffness of every channel that is both output and input.
+
+    Frequencies where ``H`` is infinite or undefined (0 Hz with free motions) are skipped.
+    """
+    modes = result.mode_frequency_hz if mode_frequency_hz is None else np.asarray(
+        mode_frequency_hz, float)
+    out = []
+    in_names = [c.name for c in result.inputs]
+    for o, c in enumerate(result.outputs):
+        if c.name not in in_names:
+            continue
+        h = result.H[o, in_names.index(c.name)]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            kd = 1.0 / np.abs(h)
+        ok = np.isfinite(kd)
+        if not ok.any():
+            continue
+        j = int(np.flatnonzero(ok)[np.argmin(kd[ok])])
+        fmin = float(result.frequency_hz[j])
+        mode = mf = None
+        if modes is not None and len(modes):
+            r = int(np.argmin(np.abs(np.asarray(modes) - fmin)))
+            mode, mf = r + 1, float(modes[r])
+        out.append(DynamicStiffness(c, float(kd[j]), fmin, mode, mf))
+    return tuple(out)
+
+
+__all__ = ["Channel", "DynamicStiffness", "FRF", "channel_vector", "dynamic_stiffness",
+           "frequency_lines", "frf", "point_frf", "static_compliance"]
