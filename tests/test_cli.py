@@ -280,3 +280,29 @@ def test_modes_json_carries_energy_shares(capsys):
         assert sum(m["kinetic_energy"].values()) == pytest.approx(1.0, abs=1e-12)
         assert m["most_strain_energy"] == max(m["strain_energy"], key=m["strain_energy"].get)
     assert modes[2]["most_strain_energy"] == "x_screw"  # the headstock's X mode
+
+
+def test_frf_command_files_and_json(capsys, tmp_path):
+    """`machdyn frf`: H(0) is the static compliance of `machdyn static`; the files are the
+    set of four and the UFF file reads back to the JSON's values."""
+    import numpy as np
+
+    out = tmp_path / "frf"
+    assert main(["frf", "--json", "--lines", "64", "--out", str(out)]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert main(["static", "--json"]) == 0
+    c = np.array(json.loads(capsys.readouterr().out)["compliance_m_per_N"])
+    h0 = {(p["output"], p["input"]): p["re_m_per_N"][0] for p in info["frf"]}
+    for a, da in enumerate("xyz"):
+        for b, db in enumerate("xyz"):
+            assert h0[(f"tcp:{da}", f"tcp:{db}")] == pytest.approx(c[a, b], rel=1e-6,
+                                                                  abs=1e-6 * c.max())
+    assert sorted(p.name for p in out.iterdir() if not p.name.startswith(".")) == [
+        "frf.csv", "frf.json", "frf.png", "frf.uff"]
+    from machdyn.io.uff import read_uff
+
+    back = read_uff(out / "frf.uff")
+    assert back.H.shape == (3, 3, 65)
+    assert back.H[0, 0, 10].real == pytest.approx(info["frf"][0]["re_m_per_N"][10], rel=1e-9)
+    assert main(["frf", "--dir", "w"]) == 2 and "--dir" in capsys.readouterr().err
+    assert main(["frf", "--zeta", "1.5"]) == 2

@@ -303,6 +303,65 @@ def cmd_static(args) -> int:
     return 0
 
 
+def cmd_frf(args) -> int:
+    from .analysis.damping import Damping
+    from .analysis.frf import dynamic_stiffness, point_frf
+    from .analysis.operating import Stiffness, linearised
+    from .io.atomic import OutputError
+    from .io.frf_output import frf_files
+    from .io.outdir import check_folder, write_folder
+
+    if args.out is not None:
+        try:
+            check_folder(args.out)
+        except OutputError as exc:
+            raise OutputError(f"--out: {exc}") from None
+    if not (args.fmax > 0 and np.isfinite(args.fmax)):
+        raise UsageError(f"--fmax must be a frequency > 0 (Hz), got {args.fmax}")
+    if not 1 <= args.lines <= 100_000:
+        raise UsageError(f"--lines must be 1 ... 100000, got {args.lines}")
+    if not 0 <= args.zeta < 1:
+        raise UsageError(f"--zeta must be a damping ratio in [0, 1), got {args.zeta}")
+    dirs = [d.strip() for d in args.dir.split(",")]
+    for d in dirs:
+        if d not in ("x", "y", "z", "rx", "ry", "rz"):
+            raise UsageError(f"--dir: {d!r} is not one of x, y, z, rx, ry, rz")
+    model, _ = _model(args.model)
+    structure = prepare(model)
+    placement = place(structure, parse_pose(args.pose))
+    system, _ = linearised(structure, placement, Stiffness(args.stiffness))
+    modes = modal(system, n=args.modes, label=False)
+    damping = Damping.modal(args.zeta)
+    method = "direct" if args.method == "direct" or any(
+        damping.joint_coefficients(c) is not None for c in placement.connections) else "modal"
+    result = point_frf(system, args.at, dirs, response_at=args.response_at,
+                       relative_to=args.relative_to, fmax_hz=args.fmax, lines=args.lines,
+                       method=method, damping=damping, modes=modes)
+    written = []
+    if args.out:
+        try:
+            written = write_folder(args.out, frf_files(result, placement.points))
+        except OutputError as exc:
+            raise OutputError(f"--out: {exc}") from None
+    if args.json:
+        print(json.dumps(result.to_json()))
+        return 0
+    from rich.console import Console
+    from rich.table import Table
+
+    t = Table("channel", "min dynamic stiffness (N/µm)", "at (Hz)", "nearest mode (Hz)",
+              title=f"{model.name}: FRF at {args.at}, {_pose_text(placement.pose)} "
+                    f"({method}, zeta = {args.zeta:g}, 0 ... {args.fmax:g} Hz, "
+                    f"{args.lines} lines)")
+    for d in dynamic_stiffness(result, modes.frequency_hz):
+        t.add_row(d.channel.name, f"{d.min_N_per_m / 1e6:.4g}", f"{d.frequency_hz:.1f}",
+                  "" if d.mode_frequency_hz is None else f"{d.mode_frequency_hz:.1f}")
+    Console().print(t)
+    if args.out:
+        print(f"wrote {len(written)} files to {args.out}: {', '.join(written)}")
+    return 0
+
+
 def cmd_sweep(args) -> int:
     from .analysis.operating import Stiffness
     from .analysis.sweep import grid
@@ -436,6 +495,34 @@ def _parser() -> argparse.ArgumentParser:
                                                           "model's")
     st.add_argument("--json", action="store_true", help="print JSON to stdout")
     st.set_defaults(func=cmd_static)
+    f = sub.add_parser("frf", help="frequency response (receptance) at a point, direct and "
+                                   "cross, absolute or relative")
+    f.add_argument("model", nargs="?", help="model file (YAML); default: built-in gantry")
+    f.add_argument("--pose", help="axis positions in metres, e.g. X=0.2,Z=-0.1")
+    f.add_argument("--at", default="tcp", help="the point of the force (default tcp)")
+    f.add_argument("--dir", default="x,y,z", help="directions of force and response, of x, "
+                                                  "y, z, rx, ry, rz (default x,y,z)")
+    f.add_argument("--response-at", dest="response_at", metavar="POINT",
+                   help="the response point (default: --at)")
+    f.add_argument("--relative-to", dest="relative_to", metavar="POINT",
+                   help="a second point: responses relative to it, forces equal and "
+                        "opposite on it (tool against workpiece)")
+    f.add_argument("--fmax", type=float, default=512.0, help="highest frequency (Hz), "
+                                                              "default 512")
+    f.add_argument("--lines", type=int, default=1024, help="spectral lines (default 1024)")
+    f.add_argument("--zeta", type=float, default=0.02,
+                   help="modal damping ratio of every mode (default 0.02)")
+    f.add_argument("--modes", type=int, default=40,
+                   help="modes in the superposition (default 40; the rest by the residual)")
+    f.add_argument("--method", choices=["modal", "direct"], default="modal",
+                   help="modal superposition (default) or a direct solution at each line "
+                        "(also chosen where joints have dampers)")
+    f.add_argument("--stiffness", choices=["load", "ideal"], default="load",
+                   help="joints at the operating point (load, default) or at zero load")
+    f.add_argument("--out", metavar="DIR", help="write frf.csv, frf.json, frf.png and "
+                                                "frf.uff (UFF 58) to DIR")
+    f.add_argument("--json", action="store_true", help="print JSON to stdout")
+    f.set_defaults(func=cmd_frf)
     w = sub.add_parser("sweep", help="operating point and modes over many poses, modes "
                                      "tracked by MAC")
     w.add_argument("model", nargs="?", help="model file (YAML); default: built-in gantry "
