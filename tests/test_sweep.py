@@ -430,3 +430,35 @@ def test_cli_sweep_list_and_errors(capsys):
     assert "outside its travel" in capsys.readouterr().err
     assert main(["sweep", "--axis", "W=0:1:3"]) == 2
     assert "unknown axis 'W'" in capsys.readouterr().err
+
+
+def test_point_stiffness_maps(gantry, tmp_path):
+    """A sweep with a mapped point: its static compliance is that of `static_stiffness` at
+    each pose; its minimum dynamic stiffness that of a fine FRF (2049 lines, 0-512 Hz) to
+    0.5 %; a two-axis sweep writes point.csv and six maps, a one-axis one a curve figure."""
+    from machdyn.analysis.damping import Damping
+    from machdyn.analysis.frf import dynamic_stiffness, point_frf
+    from machdyn.analysis.stiffness import static_stiffness
+    from machdyn.io.sweep_output import sweep_files, sweep_json
+
+    poses = grid({"X": [-0.3, 0.25], "Z": [-0.2, 0.1]})
+    res = sweep(gantry, poses, n=4, point="tcp", zeta=0.03)
+    st = machdyn.prepare(gantry)
+    for p, pose in enumerate(poses):
+        system, _ = machdyn.linearised(st, machdyn.place(st, pose))
+        c = np.diag(static_stiffness(system, "tcp").compliance_m_per_N)
+        assert res.compliance_m_per_N[p] == pytest.approx(c, rel=1e-12)
+        modes = machdyn.modal(system, n=40, label=False)
+        fine = point_frf(system, "tcp", ["x", "y", "z"], fmax_hz=512, lines=2048,
+                         damping=Damping.modal(0.03), modes=modes)
+        kmin = [d.min_N_per_m for d in dynamic_stiffness(fine)]
+        assert res.dynamic_stiffness_N_per_m[p] == pytest.approx(kmin, rel=5e-3)
+        # a resonance can only soften: dynamic below static stiffness in every direction
+        assert np.all(res.dynamic_stiffness_N_per_m[p] < 1 / res.compliance_m_per_N[p])
+    files = sweep_files(res)
+    assert "point.csv" in files and sum(n.startswith("point_") for n in files) == 6
+    assert sweep_json(res)["poses"][0]["point"]["name"] == "tcp"
+    one = sweep(gantry, grid({"X": [-0.3, 0.3]}), n=2, point="tcp")
+    assert "point_stiffness.png" in sweep_files(one)
+    with pytest.raises(machdyn.MachdynError, match="unknown point 'nose'"):
+        sweep(gantry, poses, n=2, point="nose")

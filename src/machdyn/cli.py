@@ -388,9 +388,12 @@ def cmd_sweep(args) -> int:
             raise UsageError("the model has no axes to sweep")
     poses = grid(axes)
     compare_ideal = bool(args.out) and stiffness is Stiffness.LOAD
+    if not 0 <= args.zeta < 1:
+        raise UsageError(f"--zeta must be a damping ratio in [0, 1), got {args.zeta}")
     result = _run_sweep(model, poses, dict(
         n=args.n, stiffness=stiffness, loads=loads, gravity=gravity, jobs=jobs,
-        compare_ideal=compare_ideal), quiet=args.json)
+        compare_ideal=compare_ideal, point=args.point, zeta=args.zeta),
+        quiet=args.json)
     for text in result.warnings:
         warn(text)
     written = []
@@ -532,6 +535,11 @@ def _parser() -> argparse.ArgumentParser:
                         "for a grid")
     w.add_argument("--n", type=int, default=8, help="number of modes to track (default 8)")
     _operating_options(w)
+    w.add_argument("--point", metavar="POINT",
+                   help="map this point's static stiffness and minimum dynamic stiffness "
+                        "(N/µm, x, y, z) over the poses, e.g. --point tcp")
+    w.add_argument("--zeta", type=float, default=0.02,
+                   help="modal damping ratio of the dynamic stiffness (default 0.02)")
     w.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
     w.add_argument("--out", metavar="DIR", help="write CSV, JSON and PNG plots to DIR")
     w.add_argument("--json", action="store_true", help="print JSON to stdout")

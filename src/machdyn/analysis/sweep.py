@@ -12,6 +12,7 @@ requested poses.
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 import threading
@@ -58,6 +59,11 @@ class PoseOptions:
     gravity: tuple | None = None
     loads: dict | None = None
     compare_ideal: bool = False
+    #: a point whose static and minimum dynamic stiffness are mapped (None: none)
+    point: str | None = None
+    #: modal damping ratio and highest frequency (Hz) of the dynamic stiffness
+    zeta: float = 0.02
+    fmax_hz: float = 512.0
 
 
 @dataclass(frozen=True)
@@ -83,6 +89,11 @@ class PoseResult:
     mechanisms: tuple[str, ...] = ()
     ideal_hz: np.ndarray | None = None
     ideal_mac: np.ndarray | None = None
+    #: with a point: its compliance (m/N) along x, y, z, its minimum dynamic stiffness
+    #: (N/m) along x, y, z and the frequency (Hz) where each occurs
+    compliance: np.ndarray | None = None
+    dynamic: np.ndarray | None = None
+    dynamic_hz: np.ndarray | None = None
 
 
 def _pose_text(pose: dict[str, float]) -> str:
@@ -131,9 +142,42 @@ def _match(a: np.ndarray, b: np.ndarray, m) -> tuple[np.ndarray, np.ndarray]:
     return out, best
 
 
+def point_stiffness(system: System, modes: ModalResult, point: str, zeta: float,
+                    fmax_hz: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """At ``point``: the compliance (m/N) along x, y, z (static, at the operating point),
+    the minimum dynamic stiffness min |1/H_dd| (N/m) along x, y, z up to ``fmax_hz`` with
+    modal damping ``zeta`` (modal superposition with the static residual, on a grid of 256
+    lines plus every mode's peak frequency), and the frequencies (Hz) of those minima."""
+    from .damping import Damping
+    from .frf import Channel, dynamic_stiffness, frf
+    from .stiffness import static_stiffness
+
+    c = np.diag(static_stiffness(system, point).compliance_m_per_N).copy()
+    f_modes = modes.frequency_hz[~modes.rigid]
+    peaks = f_modes[f_modes <= fmax_hz] * np.sqrt(max(1.0 - 2.0 * zeta**2, 0.0))
+    grid_f = np.linspace(0.0, fmax_hz, 257)
+    freq = np.unique(np.concatenate([grid_f, peaks]))
+    chans = [Channel(point, d) for d in ("x", "y", "z")]
+    damping = Damping.modal(zeta)
+    h = frf(system, chans, chans, freq, damping=damping, modes=modes)
+    first = {d.channel.name: d for d in dynamic_stiffness(h)}
+    # then a fine look around each channel's minimum (the true one need not sit on a peak)
+    step = grid_f[1]
+    local = np.unique(np.concatenate([np.linspace(max(first[ch.name].frequency_hz - step, 0),
+                                                  min(first[ch.name].frequency_hz + step,
+                                                      fmax_hz), 65) for ch in chans]))
+    h2 = frf(system, chans, chans, local, damping=damping, modes=modes)
+    second = {d.channel.name: d for d in dynamic_stiffness(h2)}
+    best = [min((first[ch.name], second[ch.name]), key=lambda d: d.min_N_per_m)
+            for ch in chans]
+    return c, np.array([d.min_N_per_m for d in best]), np.array([d.frequency_hz for d in best])
+
+
 def evaluate_pose(structure: Structure, pose: dict[str, float], n: int,
                   stiffness: Stiffness = Stiffness.LOAD, gravity=None,
-                  loads: dict | None = None, compare_ideal: bool = False) -> PoseResult:
+                  loads: dict | None = None, compare_ideal: bool = False,
+                  point: str | None = None, zeta: float = 0.02,
+                  fmax_hz: float = 512.0) -> PoseResult:
     """Operating point, linearisation and the lowest ``n`` elastic modes at one pose.
 
     Rigid-body modes are counted and described, not tracked. A mechanism is an error only
@@ -166,9 +210,11 @@ def evaluate_pose(structure: Structure, pose: dict[str, float], n: int,
         ie = ~ideal.rigid
         cols, ideal_mac = _match(shapes, ideal.shapes[:, ie], structure.M)
         ideal_hz = np.where(cols >= 0, ideal.frequency_hz[ie][cols], np.nan)
+    metrics = (None, None, None) if point is None else point_stiffness(
+        system, res, point, zeta, fmax_hz)
     return PoseResult(placement.pose, freq, omega2, shapes, joints, iterations,
                       int(np.count_nonzero(res.rigid)), tuple(res.mechanisms), ideal_hz,
-                      ideal_mac)
+                      ideal_mac, *metrics)
 
 
 @contextmanager
@@ -195,7 +241,8 @@ def _evaluate(structure: Structure, poses: list[dict[str, float]], options: Pose
     out = []
     for p in poses:
         out.append(evaluate_pose(structure, p, options.n_solve, options.stiffness,
-                                 options.gravity, options.loads, options.compare_ideal))
+                                 options.gravity, options.loads, options.compare_ideal,
+                                 options.point, options.zeta, options.fmax_hz))
         if progress:
             progress(len(out))
     return out
@@ -271,6 +318,12 @@ class SweepResult:
     mac_threshold: float = MAC_THRESHOLD
     frequency_ideal_hz: np.ndarray | None = None
     mac_ideal: np.ndarray | None = None
+    #: with a mapped point: its name, compliance (m/N), minimum dynamic stiffness (N/m)
+    #: and the frequency (Hz) of that minimum, each ``[pose, direction x/y/z]``
+    point: str | None = None
+    compliance_m_per_N: np.ndarray | None = None
+    dynamic_stiffness_N_per_m: np.ndarray | None = None
+    dynamic_frequency_hz: np.ndarray | None = None
 
     def __post_init__(self):
         # fields left out (results built by hand) get their neutral values
@@ -383,7 +436,8 @@ def sweep(model: Model, poses: list[dict[str, float]], n: int = 8,
           stiffness: Stiffness = Stiffness.LOAD, gravity=None, loads: dict | None = None,
           jobs: int = 1, progress=None, *, executor=None, compare_ideal: bool = False,
           mac_threshold: float = MAC_THRESHOLD, refine_levels: int = REFINE_LEVELS,
-          refine_poses: int = REFINE_POSES) -> SweepResult:
+          refine_poses: int = REFINE_POSES, point: str | None = None, zeta: float = 0.02,
+          fmax_hz: float = 512.0) -> SweepResult:
     """Evaluate every pose and track ``n`` elastic modes across them.
 
     A pose may name any subset of the axes; the others stand where
@@ -401,7 +455,9 @@ def sweep(model: Model, poses: list[dict[str, float]], n: int = 8,
     (bisection, at most ``refine_levels`` levels per step and ``refine_poses`` poses per
     sweep) and the curves tracked through them; steps that stay ambiguous are named in
     ``warnings``. ``compare_ideal`` (with ``Stiffness.LOAD``) also gives each curve's
-    zero-load ("ideal") frequency at every pose.
+    zero-load ("ideal") frequency at every pose. ``point`` maps the static compliance and
+    the minimum dynamic stiffness of that point (modal damping ``zeta``, up to ``fmax_hz``)
+    at every pose (:func:`point_stiffness`).
     """
     if not poses:
         raise MachdynError("a sweep needs at least one pose")
@@ -418,7 +474,13 @@ def sweep(model: Model, poses: list[dict[str, float]], n: int = 8,
         tuple(a.name for a in model.axes)
     structure = prepare(model)
     ideal_pass = compare_ideal and stiffness is Stiffness.LOAD
-    options = PoseOptions(n + TRACK_MARGIN, stiffness, gravity, loads, ideal_pass)
+    if point is not None and point not in {p.name for p in model.points}:
+        raise MachdynError(f"unknown point {point!r}; the model's points are "
+                           f"{sorted(p.name for p in model.points)}")
+    if not (0.0 <= zeta < 1.0 and fmax_hz > 0):
+        raise MachdynError(f"zeta must lie in [0, 1) and fmax_hz be > 0, got {zeta}, {fmax_hz}")
+    options = PoseOptions(n + TRACK_MARGIN, stiffness, gravity, loads, ideal_pass, point,
+                          zeta, fmax_hz)
     with ExitStack() as stack:
         # the same BLAS setting for units run here or in threads of this process, and for
         # the tracking below
@@ -442,8 +504,9 @@ def sweep(model: Model, poses: list[dict[str, float]], n: int = 8,
         order, macs, warnings, added = _refine(
             results, structure, axes, n, mac_threshold, refine_levels, refine_poses,
             lambda batch: run(batch, PoseOptions(options.n_solve, stiffness, gravity, loads)))
-        return collect(axes, structure, results, order, macs, n, stiffness, warnings, added,
-                       mac_threshold, compare_ideal)
+        res = collect(axes, structure, results, order, macs, n, stiffness, warnings, added,
+                      mac_threshold, compare_ideal)
+        return dataclasses.replace(res, point=point) if point is not None else res
 
 
 def _refine(results: list[PoseResult], structure: Structure, axes: tuple[str, ...], n: int,
@@ -510,6 +573,15 @@ def rating_warnings(model: Model, joints, load: np.ndarray, poses: np.ndarray,
     return tuple(out)
 
 
+def _point_fields(results: list[PoseResult]) -> dict:
+    """The mapped point's arrays ``[pose, direction]`` (empty without a point)."""
+    if results[0].compliance is None:
+        return {}
+    return {"compliance_m_per_N": np.array([r.compliance for r in results]),
+            "dynamic_stiffness_N_per_m": np.array([r.dynamic for r in results]),
+            "dynamic_frequency_hz": np.array([r.dynamic_hz for r in results])}
+
+
 def collect(axes: tuple[str, ...], structure: Structure, results: list[PoseResult],
             order: np.ndarray, macs: np.ndarray, n: int, stiffness: Stiffness,
             warnings: tuple[str, ...] = (), refined_poses: int = 0,
@@ -546,4 +618,4 @@ def collect(axes: tuple[str, ...], structure: Structure, results: list[PoseResul
         min_mac=macs.min(axis=0), n_rigid=np.array([r.n_rigid for r in results]),
         mechanisms=tuple(r.mechanisms for r in results), warnings=warnings,
         refined_poses=refined_poses, mac_threshold=mac_threshold,
-        frequency_ideal_hz=f_ideal, mac_ideal=mac_ideal)
+        frequency_ideal_hz=f_ideal, mac_ideal=mac_ideal, **_point_fields(results))

@@ -29,6 +29,8 @@ def sweep_json(result: SweepResult) -> dict:
     describes them. For carriages ``load_N`` is the compressive normal load and
     ``stiffness_N_per_m`` the normal stiffness; for ball screws the axial force (tension
     positive) and the axial stiffness; ``load_N`` is null where the statics has no solution.
+    With a mapped point each pose has ``point``: ``{"name", "compliance_um_per_N",
+    "dynamic_stiffness_N_per_um", "dynamic_minimum_hz"}``, each by direction x, y, z.
     """
     ideal = result.frequency_ideal_hz is not None
     poses = []
@@ -42,7 +44,7 @@ def sweep_json(result: SweepResult) -> dict:
                 m["frequency_ideal_hz"] = float(result.frequency_ideal_hz[p, c])
                 m["mac_ideal"] = float(result.mac_ideal[p, c])
             modes.append(m)
-        poses.append({
+        entry = {
             "pose": result.pose(p),
             "iterations": int(result.iterations[p]),
             "rigid_modes": int(result.n_rigid[p]),
@@ -56,7 +58,18 @@ def sweep_json(result: SweepResult) -> dict:
                        for j, (n, g, k) in enumerate(zip(result.joint_names,
                                                          result.joint_groups,
                                                          result.joint_kinds))],
-        })
+        }
+        if getattr(result, "point", None) is not None:
+            xyz = ("x", "y", "z")
+            entry["point"] = {
+                "name": result.point,
+                "compliance_um_per_N": dict(zip(xyz, map(float, 1e6 *
+                                                         result.compliance_m_per_N[p]))),
+                "dynamic_stiffness_N_per_um": dict(zip(xyz, map(
+                    float, result.dynamic_stiffness_N_per_m[p] / 1e6))),
+                "dynamic_minimum_hz": dict(zip(xyz, map(float,
+                                                        result.dynamic_frequency_hz[p])))}
+        poses.append(entry)
     curves = [{"curve": c + 1, "label": result.labels[0][c],
                "min_mac": float(result.min_mac[c])} for c in range(result.n_modes)]
     return {"axes": list(result.axes), "stiffness": result.stiffness.value,
@@ -112,6 +125,24 @@ def joints_csv(result: SweepResult) -> str:
     return _csv(header, rows)
 
 
+def point_csv(result: SweepResult) -> str:
+    """One row per pose: axis positions (m), then the mapped point's compliance (µm/N),
+    static stiffness (N/µm), minimum dynamic stiffness (N/µm) and its frequency (Hz) along
+    x, y, z."""
+    d = ("x", "y", "z")
+    header = ([f"{a}_m" for a in result.axes] + [f"compliance_{k}_um_per_N" for k in d]
+              + [f"static_stiffness_{k}_N_per_um" for k in d]
+              + [f"dynamic_stiffness_{k}_N_per_um" for k in d]
+              + [f"dynamic_minimum_{k}_hz" for k in d])
+    c = 1e6 * result.compliance_m_per_N
+    rows = [[f"{v:.9g}" for v in result.poses[p]] + [f"{v:.9g}" for v in c[p]]
+            + [f"{1 / v:.9g}" for v in c[p]]
+            + [f"{v / 1e6:.9g}" for v in result.dynamic_stiffness_N_per_m[p]]
+            + [f"{v:.9g}" for v in result.dynamic_frequency_hz[p]]
+            for p in range(len(result.poses))]
+    return _csv(header, rows)
+
+
 def sweep_files(result: SweepResult) -> dict[str, bytes]:
     """Every file of a sweep by name: ``frequencies.csv``, ``mode_labels.csv``,
     ``joints.csv``, ``sweep.json``, ``frequencies_ideal.csv`` (with ``compare_ideal``), and
@@ -128,6 +159,8 @@ def sweep_files(result: SweepResult) -> dict[str, bytes]:
     }
     if result.frequency_ideal_hz is not None:
         files["frequencies_ideal.csv"] = frequencies_csv(result, ideal=True).encode()
+    if getattr(result, "point", None) is not None:
+        files["point.csv"] = point_csv(result).encode()
     for name, fig in sweep_figures(result).items():
         files[name if name.endswith(".png") else f"{name}.png"] = png_bytes(fig)
     return files

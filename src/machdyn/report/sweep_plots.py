@@ -50,7 +50,9 @@ def sweep_figures(result: SweepResult, ideal=None) -> dict[str, Figure]:
     has them; ``ideal`` (an array shaped like ``result.frequency_hz``, or a second result
     over the same poses whose curves match) overrides them.
     """
-    return frequency_figures(result, ideal) | joint_figures(result)
+    from .point_plots import point_figures
+
+    return frequency_figures(result, ideal) | joint_figures(result) | point_figures(result)
 
 
 def frequency_figure(result: SweepResult, ideal=None) -> Figure:
