@@ -127,3 +127,16 @@ def test_spec_and_address_errors_are_machdyn_errors():
         DaskExecutor("  ")
     with pytest.raises(MachdynError, match="cannot connect to the dask scheduler"):
         DaskExecutor.from_spec("tcp://127.0.0.1:1", timeout=1)
+
+
+def test_cli_sweep_on_a_local_dask_cluster_equals_the_serial_one(capsys):
+    pytest.importorskip("distributed")
+    from machdyn.cli import main
+
+    args = ["sweep", "--axis", "X=-0.4:0.4:5", "--n", "4", "--json"]
+    assert main(args) == 0
+    serial = capsys.readouterr().out
+    assert main(args + ["--dask", "local:2"]) == 0
+    assert capsys.readouterr().out == serial
+    assert main(args + ["--dask", "local:2", "--jobs", "2"]) == 2
+    assert "exclude each other" in capsys.readouterr().err

@@ -390,10 +390,23 @@ def cmd_sweep(args) -> int:
     compare_ideal = bool(args.out) and stiffness is Stiffness.LOAD
     if not 0 <= args.zeta < 1:
         raise UsageError(f"--zeta must be a damping ratio in [0, 1), got {args.zeta}")
-    result = _run_sweep(model, poses, dict(
-        n=args.n, stiffness=stiffness, loads=loads, gravity=gravity, jobs=jobs,
-        compare_ideal=compare_ideal, point=args.point, zeta=args.zeta),
-        quiet=args.json)
+    kw = dict(n=args.n, stiffness=stiffness, loads=loads, gravity=gravity, jobs=jobs,
+              compare_ideal=compare_ideal, point=args.point, zeta=args.zeta)
+    if args.dask:
+        from .analysis.executors import DaskExecutor
+
+        if args.jobs != 1:
+            raise UsageError("--dask and --jobs exclude each other: the cluster's workers "
+                             "are the jobs")
+        with DaskExecutor.from_spec(args.dask) as ex:
+            if any(n > 1 for n in ex.worker_blas_threads().values()):
+                warn("dask workers run several BLAS threads; start them with "
+                     "OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 (else results may differ in "
+                     "the last bits)")
+            result = _run_sweep(model, poses, kw | dict(jobs=ex.n_workers, executor=ex),
+                                quiet=args.json)
+    else:
+        result = _run_sweep(model, poses, kw, quiet=args.json)
     for text in result.warnings:
         warn(text)
     written = []
@@ -541,6 +554,9 @@ def _parser() -> argparse.ArgumentParser:
     w.add_argument("--zeta", type=float, default=0.02,
                    help="modal damping ratio of the dynamic stiffness (default 0.02)")
     w.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
+    w.add_argument("--dask", metavar="ADDRESS",
+                   help="run the poses on a dask.distributed scheduler (tcp://host:8786), or "
+                        "local:N for a local cluster of N processes")
     w.add_argument("--out", metavar="DIR", help="write CSV, JSON and PNG plots to DIR")
     w.add_argument("--json", action="store_true", help="print JSON to stdout")
     w.set_defaults(func=cmd_sweep)
