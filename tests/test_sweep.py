@@ -442,7 +442,7 @@ def test_point_stiffness_maps(gantry, tmp_path):
     from machdyn.io.sweep_output import sweep_files, sweep_json
 
     poses = grid({"X": [-0.3, 0.25], "Z": [-0.2, 0.1]})
-    res = sweep(gantry, poses, n=4, point="tcp", zeta=0.03)
+    res = sweep(gantry, poses, n=4, point="tcp", damping=0.03)
     st = machdyn.prepare(gantry)
     for p, pose in enumerate(poses):
         system, _ = machdyn.linearised(st, machdyn.place(st, pose))

@@ -155,6 +155,30 @@ def warn(text: str) -> None:
     print(f"machdyn: warning: {text}", file=sys.stderr)
 
 
+#: Modal damping ratio taken when neither the model nor --zeta gives any damping.
+DEFAULT_ZETA = 0.02
+
+
+def model_damping(model, zeta: float | None):
+    """The damping of a command: the model's ``damping:`` section, its modal part replaced
+    by ``--zeta`` where given; a model with no damping at all takes ``DEFAULT_ZETA`` (with
+    a note on stderr)."""
+    from .model.core import SpringJoint
+
+    if zeta is not None:
+        if not (math.isfinite(zeta) and 0 <= zeta < 1):
+            raise UsageError(f"--zeta must be a damping ratio in [0, 1), got {zeta}")
+        return model.damping.with_modal(zeta)
+    springs = any(isinstance(j, SpringJoint) and any(getattr(j.law, "damping", ()))
+                  for j in model.joints)
+    if model.damping.is_empty and not springs:
+        print(f"machdyn: note: {model.source} has no damping section; modal damping "
+              f"zeta = {DEFAULT_ZETA:g} is taken for every mode (--zeta sets another)",
+              file=sys.stderr)
+        return model.damping.with_modal(DEFAULT_ZETA)
+    return model.damping
+
+
 def _model(path: str | None):
     """The model file ``path`` (None: the built-in example); its plausibility warnings and
     the loader's own warnings go to stderr."""
@@ -227,6 +251,8 @@ def _pose_text(pose: dict[str, float]) -> str:
 def cmd_modes(args) -> int:
     from .analysis.operating import system_at
 
+    if args.zeta is not None and not args.damped:
+        raise UsageError("--zeta belongs with --damped (the undamped modes take no damping)")
     stiffness, gravity, loads = operating_inputs(args)
     pose = parse_pose(args.pose)
     model, _ = _model(args.model)
@@ -243,6 +269,8 @@ def cmd_modes(args) -> int:
         m["most_strain_energy"] = None if m["rigid"] else shares.largest_strain(i)
     for text in result.warnings:
         warn(text)
+    if args.damped:
+        info["damped_modes"] = _damped_modes(model, system, result, args.zeta)
     if args.json:
         print(json.dumps(info, indent=2))
         return 0
@@ -263,7 +291,33 @@ def cmd_modes(args) -> int:
     con.print(t)
     for text in info["mechanisms"]:
         con.print(f"[yellow]mechanism:[/yellow] {escape(text)}")
+    if args.damped:
+        d = info["damped_modes"]
+        t = Table("mode", "damped frequency (Hz)", "natural frequency (Hz)",
+                  "damping ratio (%)", title=escape(f"complex modes ({d['damping']})"))
+        for m in d["modes"]:
+            t.add_row(str(m["index"]), f"{m['frequency_hz']:.2f}",
+                      f"{m['natural_frequency_hz']:.2f}", f"{100 * m['damping_ratio']:.3g}")
+        con.print(t)
+        if d["overdamped"]:
+            con.print(f"{d['overdamped']} overdamped motions (real roots)")
     return 0
+
+
+def _damped_modes(model, system, modes, zeta) -> dict:
+    """The complex modes of ``system`` with the model's damping (``--zeta`` in place of its
+    modal part), as many as it has elastic undamped modes."""
+    from .analysis.damping import complex_modes
+
+    damping = model_damping(model, zeta)
+    n = int(np.count_nonzero(~modes.rigid))
+    cm = complex_modes(system, damping, modes=modes, n=n)
+    return {"damping": damping.describe(),
+            "overdamped": int(np.count_nonzero(cm.real_roots < 0)),
+            "modes": [{"index": i + 1, "frequency_hz": float(cm.frequency_hz[i]),
+                       "natural_frequency_hz": float(cm.natural_frequency_hz[i]),
+                       "damping_ratio": float(cm.damping_ratio[i])}
+                      for i in range(cm.frequency_hz.size)]}
 
 
 def cmd_static(args) -> int:
@@ -304,7 +358,6 @@ def cmd_static(args) -> int:
 
 
 def cmd_frf(args) -> int:
-    from .analysis.damping import Damping
     from .analysis.frf import dynamic_stiffness, point_frf
     from .analysis.operating import Stiffness, linearised
     from .io.atomic import OutputError
@@ -320,18 +373,16 @@ def cmd_frf(args) -> int:
         raise UsageError(f"--fmax must be a frequency > 0 (Hz), got {args.fmax}")
     if not 1 <= args.lines <= 100_000:
         raise UsageError(f"--lines must be 1 ... 100000, got {args.lines}")
-    if not 0 <= args.zeta < 1:
-        raise UsageError(f"--zeta must be a damping ratio in [0, 1), got {args.zeta}")
     dirs = [d.strip() for d in args.dir.split(",")]
     for d in dirs:
         if d not in ("x", "y", "z", "rx", "ry", "rz"):
             raise UsageError(f"--dir: {d!r} is not one of x, y, z, rx, ry, rz")
     model, _ = _model(args.model)
+    damping = model_damping(model, args.zeta)
     structure = prepare(model)
     placement = place(structure, parse_pose(args.pose))
     system, _ = linearised(structure, placement, Stiffness(args.stiffness))
     modes = modal(system, n=args.modes, label=False)
-    damping = Damping.modal(args.zeta)
     method = "direct" if args.method == "direct" or any(
         damping.joint_coefficients(c) is not None for c in placement.connections) else "modal"
     result = point_frf(system, args.at, dirs, response_at=args.response_at,
@@ -344,14 +395,14 @@ def cmd_frf(args) -> int:
         except OutputError as exc:
             raise OutputError(f"--out: {exc}") from None
     if args.json:
-        print(json.dumps(result.to_json()))
+        print(json.dumps(result.to_json() | {"damping": damping.describe()}))
         return 0
     from rich.console import Console
     from rich.table import Table
 
     t = Table("channel", "min dynamic stiffness (N/µm)", "at (Hz)", "nearest mode (Hz)",
               title=f"{model.name}: FRF at {args.at}, {_pose_text(placement.pose)} "
-                    f"({method}, zeta = {args.zeta:g}, 0 ... {args.fmax:g} Hz, "
+                    f"({method}; {damping.describe()}; 0 ... {args.fmax:g} Hz, "
                     f"{args.lines} lines)")
     for d in dynamic_stiffness(result, modes.frequency_hz):
         t.add_row(d.channel.name, f"{d.min_N_per_m / 1e6:.4g}", f"{d.frequency_hz:.1f}",
@@ -388,10 +439,12 @@ def cmd_sweep(args) -> int:
             raise UsageError("the model has no axes to sweep")
     poses = grid(axes)
     compare_ideal = bool(args.out) and stiffness is Stiffness.LOAD
-    if not 0 <= args.zeta < 1:
-        raise UsageError(f"--zeta must be a damping ratio in [0, 1), got {args.zeta}")
+    if args.point is not None or args.zeta is not None:
+        damping = model_damping(model, args.zeta)
+    else:
+        damping = model.damping
     kw = dict(n=args.n, stiffness=stiffness, loads=loads, gravity=gravity, jobs=jobs,
-              compare_ideal=compare_ideal, point=args.point, zeta=args.zeta)
+              compare_ideal=compare_ideal, point=args.point, damping=damping)
     if args.dask:
         from .analysis.executors import DaskExecutor
 
@@ -490,6 +543,12 @@ def _parser() -> argparse.ArgumentParser:
     m.add_argument("model", nargs="?", help="model file (YAML); default: built-in gantry")
     m.add_argument("--pose", help="axis positions in metres, e.g. X=0.2,Z=-0.1")
     m.add_argument("--n", type=int, default=10, help="number of modes (default 10)")
+    m.add_argument("--damped", action="store_true",
+                   help="also the complex (damped) modes: damped and undamped natural "
+                        "frequency and damping ratio of each, from the model's damping")
+    m.add_argument("--zeta", type=float,
+                   help="with --damped: modal damping ratio of every mode, in place of the "
+                        "model's modal damping")
     _operating_options(m)
     m.add_argument("--json", action="store_true", help="print JSON to stdout")
     m.set_defaults(func=cmd_modes)
@@ -526,8 +585,9 @@ def _parser() -> argparse.ArgumentParser:
     f.add_argument("--fmax", type=float, default=512.0, help="highest frequency (Hz), "
                                                               "default 512")
     f.add_argument("--lines", type=int, default=1024, help="spectral lines (default 1024)")
-    f.add_argument("--zeta", type=float, default=0.02,
-                   help="modal damping ratio of every mode (default 0.02)")
+    f.add_argument("--zeta", type=float,
+                   help="modal damping ratio of every mode, in place of the model's modal "
+                        "damping (default: the model's damping section, else 0.02)")
     f.add_argument("--modes", type=int, default=40,
                    help="modes in the superposition (default 40; the rest by the residual)")
     f.add_argument("--method", choices=["modal", "direct"], default="modal",
@@ -551,8 +611,9 @@ def _parser() -> argparse.ArgumentParser:
     w.add_argument("--point", metavar="POINT",
                    help="map this point's static stiffness and minimum dynamic stiffness "
                         "(N/µm, x, y, z) over the poses, e.g. --point tcp")
-    w.add_argument("--zeta", type=float, default=0.02,
-                   help="modal damping ratio of the dynamic stiffness (default 0.02)")
+    w.add_argument("--zeta", type=float,
+                   help="modal damping ratio of the dynamic stiffness, in place of the "
+                        "model's modal damping (default: the model's, else 0.02)")
     w.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
     w.add_argument("--dask", metavar="ADDRESS",
                    help="run the poses on a dask.distributed scheduler (tcp://host:8786), or "

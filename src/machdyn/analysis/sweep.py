@@ -26,6 +26,7 @@ from scipy.optimize import linear_sum_assignment
 from ..errors import MachdynError, MechanismError
 from ..labels import label_modes
 from ..model.core import Model
+from ..model.damping import Damping
 from ..placement import check_pose, place
 from ..structure import Structure, prepare
 from ..system import System, assemble
@@ -61,8 +62,8 @@ class PoseOptions:
     compare_ideal: bool = False
     #: a point whose static and minimum dynamic stiffness are mapped (None: none)
     point: str | None = None
-    #: modal damping ratio and highest frequency (Hz) of the dynamic stiffness
-    zeta: float = 0.02
+    #: damping and highest frequency (Hz) of the dynamic stiffness
+    damping: Damping = Damping(zeta=0.02)
     fmax_hz: float = 512.0
 
 
@@ -142,23 +143,25 @@ def _match(a: np.ndarray, b: np.ndarray, m) -> tuple[np.ndarray, np.ndarray]:
     return out, best
 
 
-def point_stiffness(system: System, modes: ModalResult, point: str, zeta: float,
+def point_stiffness(system: System, modes: ModalResult, point: str, damping: Damping,
                     fmax_hz: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """At ``point``: the compliance (m/N) along x, y, z (static, at the operating point),
     the minimum dynamic stiffness min |1/H_dd| (N/m) along x, y, z up to ``fmax_hz`` with
-    modal damping ``zeta`` (modal superposition with the static residual, on a grid of 256
-    lines plus every mode's peak frequency), and the frequencies (Hz) of those minima."""
-    from .damping import Damping
+    ``damping`` (modal superposition with the static residual, joint dampers by their modal
+    projection, on a grid of 256 lines plus every mode's peak frequency), and the
+    frequencies (Hz) of those minima."""
     from .frf import Channel, dynamic_stiffness, frf
     from .stiffness import static_stiffness
 
     c = np.diag(static_stiffness(system, point).compliance_m_per_N).copy()
-    f_modes = modes.frequency_hz[~modes.rigid]
-    peaks = f_modes[f_modes <= fmax_hz] * np.sqrt(max(1.0 - 2.0 * zeta**2, 0.0))
+    el = ~modes.rigid
+    f_modes = modes.frequency_hz[el]
+    z = damping.ratios(f_modes.size) + damping.rayleigh_ratio(modes.omega[el])
+    keep = f_modes <= fmax_hz
+    peaks = f_modes[keep] * np.sqrt(np.clip(1.0 - 2.0 * z[keep]**2, 0.0, None))
     grid_f = np.linspace(0.0, fmax_hz, 257)
     freq = np.unique(np.concatenate([grid_f, peaks]))
     chans = [Channel(point, d) for d in ("x", "y", "z")]
-    damping = Damping.modal(zeta)
     h = frf(system, chans, chans, freq, damping=damping, modes=modes)
     first = {d.channel.name: d for d in dynamic_stiffness(h)}
     # then a fine look around each channel's minimum (the true one need not sit on a peak)
@@ -176,7 +179,7 @@ def point_stiffness(system: System, modes: ModalResult, point: str, zeta: float,
 def evaluate_pose(structure: Structure, pose: dict[str, float], n: int,
                   stiffness: Stiffness = Stiffness.LOAD, gravity=None,
                   loads: dict | None = None, compare_ideal: bool = False,
-                  point: str | None = None, zeta: float = 0.02,
+                  point: str | None = None, damping: Damping = PoseOptions.damping,
                   fmax_hz: float = 512.0) -> PoseResult:
     """Operating point, linearisation and the lowest ``n`` elastic modes at one pose.
 
@@ -211,7 +214,7 @@ def evaluate_pose(structure: Structure, pose: dict[str, float], n: int,
         cols, ideal_mac = _match(shapes, ideal.shapes[:, ie], structure.M)
         ideal_hz = np.where(cols >= 0, ideal.frequency_hz[ie][cols], np.nan)
     metrics = (None, None, None) if point is None else point_stiffness(
-        system, res, point, zeta, fmax_hz)
+        system, res, point, damping, fmax_hz)
     return PoseResult(placement.pose, freq, omega2, shapes, joints, iterations,
                       int(np.count_nonzero(res.rigid)), tuple(res.mechanisms), ideal_hz,
                       ideal_mac, *metrics)
@@ -242,7 +245,7 @@ def _evaluate(structure: Structure, poses: list[dict[str, float]], options: Pose
     for p in poses:
         out.append(evaluate_pose(structure, p, options.n_solve, options.stiffness,
                                  options.gravity, options.loads, options.compare_ideal,
-                                 options.point, options.zeta, options.fmax_hz))
+                                 options.point, options.damping, options.fmax_hz))
         if progress:
             progress(len(out))
     return out
@@ -436,8 +439,8 @@ def sweep(model: Model, poses: list[dict[str, float]], n: int = 8,
           stiffness: Stiffness = Stiffness.LOAD, gravity=None, loads: dict | None = None,
           jobs: int = 1, progress=None, *, executor=None, compare_ideal: bool = False,
           mac_threshold: float = MAC_THRESHOLD, refine_levels: int = REFINE_LEVELS,
-          refine_poses: int = REFINE_POSES, point: str | None = None, zeta: float = 0.02,
-          fmax_hz: float = 512.0) -> SweepResult:
+          refine_poses: int = REFINE_POSES, point: str | None = None,
+          damping: Damping | float = 0.02, fmax_hz: float = 512.0) -> SweepResult:
     """Evaluate every pose and track ``n`` elastic modes across them.
 
     A pose may name any subset of the axes; the others stand where
@@ -456,7 +459,8 @@ def sweep(model: Model, poses: list[dict[str, float]], n: int = 8,
     sweep) and the curves tracked through them; steps that stay ambiguous are named in
     ``warnings``. ``compare_ideal`` (with ``Stiffness.LOAD``) also gives each curve's
     zero-load ("ideal") frequency at every pose. ``point`` maps the static compliance and
-    the minimum dynamic stiffness of that point (modal damping ``zeta``, up to ``fmax_hz``)
+    the minimum dynamic stiffness of that point (``damping``: a
+    :class:`~machdyn.model.damping.Damping` or one modal ratio; up to ``fmax_hz``)
     at every pose (:func:`point_stiffness`).
     """
     if not poses:
@@ -477,10 +481,14 @@ def sweep(model: Model, poses: list[dict[str, float]], n: int = 8,
     if point is not None and point not in {p.name for p in model.points}:
         raise MachdynError(f"unknown point {point!r}; the model's points are "
                            f"{sorted(p.name for p in model.points)}")
-    if not (0.0 <= zeta < 1.0 and fmax_hz > 0):
-        raise MachdynError(f"zeta must lie in [0, 1) and fmax_hz be > 0, got {zeta}, {fmax_hz}")
+    if not isinstance(damping, Damping):
+        if not 0.0 <= float(damping) < 1.0:
+            raise MachdynError(f"a modal damping ratio must lie in [0, 1), got {damping}")
+        damping = Damping.modal(float(damping))
+    if not fmax_hz > 0:
+        raise MachdynError(f"fmax_hz must be > 0, got {fmax_hz}")
     options = PoseOptions(n + TRACK_MARGIN, stiffness, gravity, loads, ideal_pass, point,
-                          zeta, fmax_hz)
+                          damping, fmax_hz)
     with ExitStack() as stack:
         # the same BLAS setting for units run here or in threads of this process, and for
         # the tracking below

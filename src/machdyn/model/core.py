@@ -15,6 +15,7 @@ import numpy as np
 
 from ..errors import ModelError
 from ..sections import Material, SectionProperties
+from .damping import NONE, Damping
 
 GROUND = "ground"
 
@@ -252,6 +253,8 @@ class Model:
     source: str = field(default="<python>", compare=False)
     #: line of each field in the model file, by field path (set by the loader; for messages)
     lines: dict = field(default_factory=dict, compare=False, repr=False)
+    #: the machine's damping (modal ratios, Rayleigh, joint dampers); none by default
+    damping: Damping = NONE
 
     def __post_init__(self):
         validate(self)
@@ -463,3 +466,25 @@ def validate(model: Model) -> None:
         _vec(pt.at, "at", ("points", pt.name, "at"))
     g = _vec(model.gravity, "gravity", ("gravity",))
     del g
+    _check_damping(model, seen_carriage)
+
+
+def _check_damping(model: Model, carriages: dict) -> None:
+    """Each joint damper names a spring, guide, ball screw or carriage of the model."""
+    if not isinstance(model.damping, Damping):
+        raise ModelError(f"damping must be a Damping, got {type(model.damping).__name__}",
+                         ("damping",))
+    rigid = {j.name for j in model.joints if isinstance(j, FixedJoint)}
+    elastic = {j.name for j in model.joints if not isinstance(j, FixedJoint)} | set(carriages)
+    for name, _ in model.damping.joints:
+        p = ("damping", "joints", name)
+        if name in rigid:
+            raise ModelError(f"{name!r} is a fixed joint: it is rigid and has no damper; "
+                             "model a damped connection as a spring", p)
+        if name not in elastic:
+            from difflib import get_close_matches
+
+            near = get_close_matches(name, sorted(elastic), n=1)
+            hint = f"; did you mean {near[0]!r}?" if near else ""
+            raise ModelError(f"no spring, guide, ball screw or carriage is named {name!r}; "
+                             f"known: {sorted(elastic)}{hint}", p)

@@ -17,7 +17,7 @@ import yaml
 from pydantic import BaseModel, Tag, ValidationError
 
 from .. import sections as sec
-from ..errors import ModelError
+from ..errors import MachdynError, ModelError
 from ..joints.linear import ConstantScrew, LinearLaw
 from . import schema as s
 from .core import (
@@ -39,6 +39,7 @@ from .core import (
     SpringJoint,
     field_path,
 )
+from .damping import NONE, Damping
 
 
 class ModelFileError(ModelError):
@@ -481,7 +482,26 @@ def build(spec: s.ModelSpec, source: str = "<python>", lines: dict | None = None
                                          j.bearing, screw_law(j, ("joints", len(joints)))))
     points = tuple(Point(n, p.body, p.at) for n, p in spec.points.items())
     return Model(tuple(bodies), tuple(joints), axes, points, spec.gravity, spec.name, source,
-                 dict(lines or {}))
+                 dict(lines or {}), _damping(spec.damping))
+
+
+def _damping(spec) -> Damping:
+    """The model's :class:`Damping` from its ``damping:`` section (none: undamped)."""
+    if spec is None:
+        return NONE
+    motions = ("x", "y", "z", "rx", "ry", "rz")
+    joints = {n: tuple(getattr(d, m) for m in motions) for n, d in spec.joints.items()}
+    alpha = beta = 0.0
+    if isinstance(spec.rayleigh, s.RayleighCoefficients):
+        alpha, beta = spec.rayleigh.alpha, spec.rayleigh.beta
+    elif spec.rayleigh is not None:
+        r = spec.rayleigh
+        try:
+            ray = Damping.rayleigh_from(r.f1_hz, r.zeta1, r.f2_hz, r.zeta2)
+        except MachdynError as exc:
+            raise ModelError(str(exc), ("damping", "rayleigh")) from None
+        alpha, beta = ray.alpha, ray.beta
+    return Damping(spec.zeta, tuple(spec.per_mode), alpha, beta, joints)
 
 
 def _modal(spec, materials: dict, source: str, path: tuple):

@@ -419,6 +419,42 @@ class PointSpec(Strict):
     at: Vec3
 
 
+class DamperSpec(Strict):
+    """Viscous damping coefficients of one joint element in its frame; motions not named
+    are undamped. For a carriage the frame is (along the rail, lateral, normal)."""
+
+    x: NonNegative = Field(0.0, description="N s/m")
+    y: NonNegative = Field(0.0, description="N s/m")
+    z: NonNegative = Field(0.0, description="N s/m")
+    rx: NonNegative = Field(0.0, description="N m s/rad")
+    ry: NonNegative = Field(0.0, description="N m s/rad")
+    rz: NonNegative = Field(0.0, description="N m s/rad")
+
+
+class RayleighCoefficients(Strict):
+    alpha: NonNegative = Field(0.0, description="mass-proportional part (1/s)")
+    beta: NonNegative = Field(0.0, description="stiffness-proportional part (s)")
+
+
+class RayleighFromRatios(Strict):
+    """Rayleigh damping with ratio zeta1 at f1_hz and zeta2 at f2_hz."""
+
+    f1_hz: Positive
+    zeta1: Annotated[Real, Field(ge=0, lt=1)]
+    f2_hz: Positive
+    zeta2: Annotated[Real, Field(ge=0, lt=1)]
+
+
+class DampingSpec(Strict):
+    zeta: Annotated[Real, Field(ge=0, lt=1)] = Field(
+        0.0, description="modal damping ratio of every mode")
+    per_mode: list[Annotated[Real, Field(ge=0, lt=1)]] = Field(
+        [], max_length=10_000, description="ratios of the first elastic modes, in order")
+    rayleigh: RayleighCoefficients | RayleighFromRatios | None = None
+    joints: dict[str, DamperSpec] = Field(
+        {}, max_length=10_000, description="dampers by joint or carriage name")
+
+
 class ModelSpec(Strict):
     machdyn: Annotated[Literal[1], BeforeValidator(_whole)] = Field(
         description="file format version")
@@ -430,3 +466,4 @@ class ModelSpec(Strict):
     axes: dict[str, AxisSpec] = {}
     joints: list[JointSpec] = []
     points: dict[str, PointSpec] = {}
+    damping: DampingSpec | None = None
