@@ -215,6 +215,27 @@ def test_results_do_not_depend_on_the_executor(gantry, gantry_sweep):
         assert other.refined_poses == gantry_sweep.refined_poses
 
 
+def test_the_sweep_unit_returns_mac_matrices_not_shapes(gantry):
+    """`summarise_poses` keeps the shapes to itself: each pose comes back with its labels
+    and the MAC matrix to its reference, equal to the one computed here from the shapes of
+    `evaluate_poses`, whether the reference is in the chunk or an extra."""
+    from machdyn.analysis.sweep import summarise_poses
+    from machdyn.labels import label_modes
+
+    poses = [machdyn.placement.check_pose(gantry, {"X": x}) for x in (-0.2, 0.1, 0.3)]
+    opts = PoseOptions(n_solve=6)
+    full = evaluate_poses(gantry, poses, opts)
+    out = summarise_poses(gantry, poses[1:], opts, [(("extra", 0),), (("chunk", 0),)],
+                          [poses[0]])
+    st = machdyn.prepare(gantry)
+    assert all(r.shapes is None for r in out)
+    for r, (a, b) in zip(out, ((0, 1), (1, 2))):
+        expect = mac_matrix(full[a].shapes, full[b].shapes, st.M)
+        assert len(r.links) == 1 and r.links[0] == pytest.approx(expect, abs=1e-12)
+        assert r.labels == label_modes(st, full[b].shapes, full[b].omega2)
+        assert np.array_equal(r.frequency_hz, full[b].frequency_hz)
+
+
 def test_the_work_unit_is_a_pure_function_of_its_arguments(gantry):
     poses = [machdyn.placement.check_pose(gantry, {"X": x}) for x in (-0.2, 0.1)]
     opts = PoseOptions(n_solve=6)

@@ -4,7 +4,7 @@
 yields the results in input order, as a ``concurrent.futures`` executor does.
 :class:`DaskExecutor` is that object for a ``dask.distributed`` cluster: a laptop's
 ``LocalCluster`` or a scheduler that runs on other machines. The work units are pure
-(:func:`~machdyn.analysis.sweep.evaluate_poses`), so the result is the same to the bit
+(:func:`~machdyn.analysis.sweep.summarise_poses`), so the result is the same to the bit
 whatever the executor and the number of workers.
 
 Worker setup. Dask workers run tasks in threads, and

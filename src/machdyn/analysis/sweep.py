@@ -1,13 +1,18 @@
 """Many poses: operating point and modes at each, modes tracked by MAC across poses.
 
-The work unit is a chunk of poses: :func:`evaluate_poses` ``(model, poses, options)`` is a
-pure function that prepares the structure itself, so chunks run in any order and in any
-map-like engine (in the calling process, threads, processes, a cluster) with the same result
-bit for bit. Tracking runs afterwards, in pose order, in the calling process. Where a match
-between a pose and its reference pose is ambiguous (MAC below a threshold), the step between
-them is bisected: intermediate poses are evaluated (as chunks again) and the curves are
-tracked through them. Intermediate poses serve tracking only; results are reported at the
-requested poses.
+The work unit is a chunk of poses: :func:`summarise_poses` is a pure function that prepares
+the structure itself, so chunks run in any order and in any map-like engine (in the calling
+process, threads, processes, a cluster) with the same result bit for bit. Mode shapes stay in
+the work unit: it returns for each pose its frequencies, labels, joint states and outputs,
+and the MAC matrix between its modes and those of its reference pose (the nearest earlier
+one, evaluated again in the unit when it belongs to another chunk). A sweep's memory so
+grows with poses x modes^2 and output points, not with poses x DOF x modes.
+
+Tracking runs afterwards, in pose order, in the calling process, on those MAC matrices.
+Where a match between a pose and its reference pose is ambiguous (MAC below a threshold), the
+step is bisected: each midpoint is evaluated (as chunks again) with the two ends of its link,
+and the curves are tracked through the links. Intermediate poses serve tracking only;
+results are reported at the requested poses.
 """
 
 from __future__ import annotations
@@ -95,6 +100,10 @@ class PoseResult:
     compliance: np.ndarray | None = None
     dynamic: np.ndarray | None = None
     dynamic_hz: np.ndarray | None = None
+    #: in a sweep's summary (shapes then None): the label of every elastic mode, and the
+    #: MAC matrices [mode there, mode here] to the poses it is tracked from
+    labels: tuple[str, ...] = ()
+    links: tuple[np.ndarray, ...] = ()
 
 
 def _pose_text(pose: dict[str, float]) -> str:
@@ -135,10 +144,14 @@ def _match(a: np.ndarray, b: np.ndarray, m) -> tuple[np.ndarray, np.ndarray]:
     """Column of ``b`` matched to each column of ``a`` (Hungarian, largest total MAC) and
     the MAC of each match; -1 and MAC 0 for columns of ``a`` left over when ``b`` has
     fewer columns."""
-    mac = mac_matrix(a, b, m)
+    return _assign(mac_matrix(a, b, m))
+
+
+def _assign(mac: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_match` on a given MAC matrix (rows: modes to follow, columns: candidates)."""
     rows, cols = linear_sum_assignment(-mac)
-    out = np.full(a.shape[1], -1)
-    best = np.zeros(a.shape[1])
+    out = np.full(mac.shape[0], -1)
+    best = np.zeros(mac.shape[0])
     out[rows], best[rows] = cols, mac[rows, cols]
     return out, best
 
@@ -263,8 +276,71 @@ def evaluate_poses(model: Model, poses: list[dict[str, float]],
         return _evaluate(structure, poses, options)
 
 
-def _evaluate_task(task: tuple) -> list[PoseResult]:
-    return evaluate_poses(*task)
+def summarise_poses(model: Model, poses: list[dict[str, float]], options: PoseOptions,
+                    references: list[tuple], extra: list[dict[str, float]] = ()
+                    ) -> list[PoseResult]:
+    """The sweep's work unit: :func:`evaluate_poses` of ``poses``, each returned without its
+    mode shapes but with the labels of its modes and ``links``, the MAC matrices
+    ``[mode there, mode here]`` to the poses named by ``references[i]``.
+
+    A reference is ``("chunk", j)``, pose ``j < i`` of ``poses``, or ``("extra", j)``, pose
+    ``extra[j]``, evaluated here for its shapes only (a reference in another chunk, or the
+    ends of a refined step: the operating point and modes of a pose are the same wherever
+    they are computed)."""
+    structure = prepare(model)
+    with blas_threads(structure):
+        return _summarise(structure, poses, options, references, extra)
+
+
+def _summarise(structure: Structure, poses, options: PoseOptions, references, extra,
+               progress=None) -> list[PoseResult]:
+    needed = {tuple(r) for refs in references for r in refs}
+    shapes_of = {}
+    for j, q in enumerate(extra):
+        shapes_of[("extra", j)] = evaluate_pose(structure, q, options.n_solve,
+                                                options.stiffness, options.gravity,
+                                                options.loads).shapes
+    out = []
+    for i, (q, refs) in enumerate(zip(poses, references)):
+        r = _evaluate(structure, [q], options)[0]
+        links = tuple(mac_matrix(shapes_of[tuple(ref)], r.shapes, structure.M)
+                      for ref in refs)
+        if ("chunk", i) in needed:  # only the shapes a later pose of the chunk needs
+            shapes_of[("chunk", i)] = r.shapes
+        out.append(dataclasses.replace(r, shapes=None, links=links,
+                                       labels=label_modes(structure, r.shapes, r.omega2)))
+        if progress:
+            progress(len(out))
+    return out
+
+
+def _summarise_task(task: tuple) -> list[PoseResult]:
+    return summarise_poses(*task)
+
+
+def _chunk_tasks(model: Model, poses: list, refs: list[tuple], options: PoseOptions,
+                 parts: int, pool: list, offset: int) -> list[tuple]:
+    """Work units over ``poses`` in ``parts`` contiguous chunks. ``poses[i]`` is
+    ``pool[offset + i]`` and ``refs[i]`` holds indices into ``pool``: a reference inside
+    the chunk is used there, one outside it becomes an extra of the chunk."""
+    tasks = []
+    size = max(1, math.ceil(len(poses) / max(parts, 1)))
+    for lo in range(0, len(poses), size):
+        hi = min(lo + size, len(poses))
+        extra, where, local = [], {}, []
+        for i in range(lo, hi):
+            here = []
+            for r in refs[i]:
+                if offset + lo <= r < offset + i:
+                    here.append(("chunk", r - offset - lo))
+                    continue
+                if r not in where:
+                    where[r] = len(extra)
+                    extra.append(pool[r])
+                here.append(("extra", where[r]))
+            local.append(tuple(here))
+        tasks.append((model, poses[lo:hi], options, local, extra))
+    return tasks
 
 
 @dataclass(frozen=True)
@@ -393,46 +469,40 @@ def _references(poses: np.ndarray) -> list[int]:
 @dataclass
 class _Step:
     """The chain of evaluated poses from a requested pose's reference to the pose itself;
-    ``depth[k]`` is the bisection level of the link from ``nodes[k]`` to ``nodes[k + 1]``."""
+    ``links[k]`` is the MAC matrix between the modes of ``nodes[k]`` and ``nodes[k + 1]``,
+    ``depth[k]`` the bisection level of that link."""
 
     nodes: list[int]
+    links: list[np.ndarray]
     depth: list[int] = field(default_factory=lambda: [0])
 
 
-def _track_steps(results: list[PoseResult], steps: list[_Step | None], m, n_track: int,
-                 n_report: int, threshold: float):
-    """Track curves through every step's chain. Returns ``order``, ``macs`` (lowest along
-    the chain) for the requested poses, and the ambiguous links ``(pose, link, lowest MAC)``
-    of the reported curves."""
+def _track_steps(steps: list[_Step | None], n_track: int, n_report: int, threshold: float):
+    """Track curves through every step's chain of MAC matrices. Returns ``order``,
+    ``macs`` (lowest along the chain) for the requested poses, and the ambiguous links
+    ``(pose, link, lowest MAC)`` of the reported curves."""
     n_req = len(steps)
     order = np.zeros((n_req, n_track), dtype=int)
     macs = np.ones((n_req, n_track))
     order[0] = np.arange(n_track)
     weak = []
+    cols = np.arange(n_track)
     for p in range(1, n_req):
-        nodes = steps[p].nodes
-        o = order[nodes[0]]
-        prev = results[nodes[0]].shapes[:, o]
+        st = steps[p]
+        o = order[st.nodes[0]]
         low = np.ones(n_track)
-        for k, node in enumerate(nodes[1:]):
-            s = results[node].shapes[:, :n_track]
-            o, link = _match(prev, s, m)
+        for k, mac in enumerate(st.links):
+            o, link = _assign(mac[np.ix_(o, cols)])
             np.minimum(low, link, out=low)
             worst = float(link[:n_report].min())
             if worst < threshold:
                 weak.append((p, k, worst))
-            prev = s[:, o]
         order[p], macs[p] = o, low
     return order, macs, weak
 
 
 def _midpoint(a: dict[str, float], b: dict[str, float]) -> dict[str, float]:
     return {k: 0.5 * (a[k] + b[k]) for k in a}
-
-
-def _chunks(items: list, parts: int) -> list[list]:
-    size = max(1, math.ceil(len(items) / max(parts, 1)))
-    return [items[i:i + size] for i in range(0, len(items), size)]
 
 
 def sweep(model: Model, poses: list[dict[str, float]], n: int = 8,
@@ -497,50 +567,59 @@ def sweep(model: Model, poses: list[dict[str, float]], n: int = 8,
             executor = stack.enter_context(ProcessPoolExecutor(max_workers=jobs))
         parts = CHUNKS_PER_WORKER * jobs
 
-        def run(batch, opts, report=None):
+        def run(batch, refs, pool, offset, opts, report=None):
             if executor is None:
-                return _evaluate(structure, batch, opts, report)
+                (_, b, o, local, extra), = _chunk_tasks(model, batch, refs, opts, 1, pool,
+                                                       offset)
+                return _summarise(structure, b, o, local, extra, report)
             out = []
-            tasks = [(model, c, opts) for c in _chunks(batch, parts)]
-            for chunk in executor.map(_evaluate_task, tasks):
+            tasks = _chunk_tasks(model, batch, refs, opts, parts, pool, offset)
+            for chunk in executor.map(_summarise_task, tasks):
                 out.extend(chunk)
                 if report:
                     report(len(out))
             return out
 
-        results = run(full, options, progress)
+        coords = np.array([[q[a] for a in axes] for q in full], dtype=float).reshape(
+            len(full), len(axes))
+        reference = _references(coords)
+        results = run(full, [()] + [(r,) for r in reference[1:]], full, 0, options, progress)
+        light = PoseOptions(options.n_solve, stiffness, gravity, loads)
         order, macs, warnings, added = _refine(
-            results, structure, axes, n, mac_threshold, refine_levels, refine_poses,
-            lambda batch: run(batch, PoseOptions(options.n_solve, stiffness, gravity, loads)))
+            results, reference, axes, n, mac_threshold, refine_levels, refine_poses,
+            lambda mids, ends, pool: run(mids, ends, pool, len(pool), light))
         res = collect(axes, structure, results, order, macs, n, stiffness, warnings, added,
                       mac_threshold, compare_ideal)
         return dataclasses.replace(res, point=point) if point is not None else res
 
 
-def _refine(results: list[PoseResult], structure: Structure, axes: tuple[str, ...], n: int,
+def _refine(results: list[PoseResult], refs: list[int], axes: tuple[str, ...], n: int,
             threshold: float, levels: int, budget: int, evaluate):
-    """Track the requested poses ``results``, bisecting ambiguous steps (``evaluate`` gives
-    the results of a batch of intermediate poses, appended to ``results``)."""
+    """Track the requested poses ``results`` (summaries whose first link is to their
+    reference ``refs[p]``), bisecting ambiguous steps: ``evaluate(mids, ends, pool)`` gives the
+    summaries of the midpoints ``mids`` with links to their two ends (indices into
+    ``pool``, the poses evaluated so far); they are appended to ``results``."""
     n_req = len(results)
     poses = np.array([[r.pose[a] for a in axes] for r in results], dtype=float).reshape(
         n_req, len(axes))
-    steps = [None] + [_Step([ref, p]) for p, ref in enumerate(_references(poses)) if p]
+    steps = [None] + [_Step([refs[p], p], [results[p].links[0]]) for p in range(1, n_req)]
     added = 0
     while True:
         n_track = min(r.frequency_hz.size for r in results)
-        order, macs, weak = _track_steps(results, steps, structure.M, n_track,
-                                         min(n, n_track), threshold)
+        order, macs, weak = _track_steps(steps, n_track, min(n, n_track), threshold)
         todo = [(p, k) for p, k, _ in weak if steps[p].depth[k] < levels][:budget - added]
         if not todo:
             break
-        mids = [_midpoint(results[steps[p].nodes[k]].pose, results[steps[p].nodes[k + 1]].pose)
-                for p, k in todo]
+        ends = [(steps[p].nodes[k], steps[p].nodes[k + 1]) for p, k in todo]
+        mids = [_midpoint(results[a].pose, results[b].pose) for a, b in ends]
         first = len(results)
-        results.extend(evaluate(mids))
+        results.extend(evaluate(mids, ends, [r.pose for r in results]))
         added += len(mids)
         for i, (p, k) in reversed(list(enumerate(todo))):  # later links first: indices hold
             st = steps[p]
+            mid = results[first + i]
             st.nodes.insert(k + 1, first + i)
+            st.links[k:k + 1] = [mid.links[0], mid.links[1].T]
             d = st.depth[k] + 1
             st.depth[k:k + 1] = [d, d]
     del results[n_req:]
@@ -601,8 +680,7 @@ def collect(axes: tuple[str, ...], structure: Structure, results: list[PoseResul
         len(results), len(axes))
     order, macs = order[:, :n], macs[:, :n]
     freq = np.array([r.frequency_hz[o] for r, o in zip(results, order)])
-    labels = tuple(label_modes(structure, r.shapes[:, o], r.omega2[o])
-                   for r, o in zip(results, order))
+    labels = tuple(tuple(r.labels[i] for i in o) for r, o in zip(results, order))
     f_ideal = mac_ideal = None
     if compare_ideal and stiffness is Stiffness.IDEAL:  # the swept system is the ideal one
         f_ideal, mac_ideal = freq.copy(), np.ones_like(freq)
