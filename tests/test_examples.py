@@ -14,6 +14,7 @@ Two kinds of assert, kept apart on purpose:
 
 import importlib.util
 import itertools
+import json
 import math
 from pathlib import Path
 
@@ -289,3 +290,25 @@ def test_every_packaged_example_places_at_the_ends_of_its_travel(name):
         pose = {a.name: v for a, v in zip(model.axes, ends)}
         system = machdyn.assemble(structure, machdyn.place(structure, pose))
         assert np.all(np.isfinite(system.K)) and system.n_dof == structure.n_dof
+
+
+def test_ten_newton_tip_study_on_the_cantilever_example(capsys):
+    """Paper 001's study on the shipped cantilever: 10 N at the tip in x, y and z (through
+    `machdyn static --json`). The tip compliance is L/(EA) along the beam and L^3/(3EI)
+    across it (Euler–Bernoulli; cubic elements are exact for a tip load); no coupling."""
+    from machdyn.cli import main
+
+    assert main(["static", str(ROOT / "examples" / "cantilever.yaml"), "--at", "tip",
+                 "--force", "10,10,10", "--gravity", "0,0,0", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    E, b, h, L = 210.0e9, 0.05, 0.03, 1.0  # examples/cantilever.yaml
+    expect = {"x": L / (E * b * h), "y": L**3 / (3 * E * h * b**3 / 12),
+              "z": L**3 / (3 * E * b * h**3 / 12)}
+    for d, c in expect.items():
+        assert out["diagonal_um_per_N"][d] == pytest.approx(1e6 * c, rel=1e-9), d
+        assert out["force_deflection_m"][d] == pytest.approx(10 * c, rel=1e-9), d
+    cm = np.array(out["compliance_m_per_N"])
+    assert np.abs(cm - np.diag(np.diag(cm))).max() < 1e-9 * np.abs(cm).max()
+    # the numbers quoted in docs/validation.md (mm/N, as paper 001 gives them)
+    assert [1e3 * out["diagonal_um_per_N"][d] / 1e6 for d in "zyx"] == pytest.approx(
+        [1.41093e-2, 5.07937e-3, 3.17460e-6], rel=1e-5)
