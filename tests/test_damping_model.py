@@ -184,3 +184,52 @@ def test_a_fixed_joint_has_no_damper():
     with pytest.raises(ModelFileError) as exc:
         machdyn.loads(text, "m.yaml")
     assert "'clamp' is a fixed joint: it is rigid and has no damper" in str(exc.value)
+
+
+@pytest.mark.parametrize("shuffle, rotate", [(False, False), (True, False), (False, True)])
+def test_a_modal_bodys_own_damping_ratios_act_on_its_fixed_interface_modes(shuffle, rotate):
+    """A Craig–Bampton beam clamped at both of its interface nodes moves only in its
+    fixed-interface modes; with the bundle's ``modal_damping`` each machine mode must get
+    exactly its ratio, at the frequency sqrt(K_mm,ii) of that mode (mass-normalised), in
+    whatever order the bundle lists its modes."""
+    import dataclasses
+
+    from helpers import modal_beam
+
+    from machdyn.analysis.damping import has_body_damping
+    from machdyn.model.damping import NONE
+
+    n_modes = 6
+    body, _ = modal_beam(n=40, every=40, n_modes=n_modes)
+    zeta = np.array([0.01, 0.02, 0.03, 0.015, 0.025, 0.05])
+    if shuffle:  # the coordinates in another order, the ratios with them
+        r = body.reduced
+        first = r.n_dof - n_modes
+        perm = np.r_[np.arange(first), first + np.array([3, 0, 5, 1, 4, 2])]
+        body = dataclasses.replace(body, reduced=dataclasses.replace(
+            r, K=r.K[np.ix_(perm, perm)], M=r.M[np.ix_(perm, perm)]))
+        zeta = zeta[[3, 0, 5, 1, 4, 2]]
+    k_mm = np.diag(body.reduced.K)[-n_modes:]
+    if rotate:  # coupled modal coordinates q = Q eta: the ratios then go in ascending order
+        r = body.reduced
+        first = r.n_dof - n_modes
+        q, _ = np.linalg.qr(np.random.default_rng(3).normal(size=(n_modes, n_modes)))
+        t = np.eye(r.n_dof)
+        t[first:, first:] = q
+        body = dataclasses.replace(body, reduced=dataclasses.replace(
+            r, K=t.T @ r.K @ t, M=t.T @ r.M @ t))
+        assert np.abs(body.reduced.K[first:, first:] - np.diag(k_mm)).max() > 1e-3 * k_mm.max()
+        zeta = zeta[np.argsort(np.argsort(k_mm))]  # mode i (ascending) gets zeta[i]
+    body = dataclasses.replace(body, reduced=dataclasses.replace(body.reduced,
+                                                                 modal_damping=zeta))
+    model = machdyn.Model(bodies=(body,), joints=(
+        machdyn.FixedJoint("a", "ground", "col", (0, 0, 0)),
+        machdyn.FixedJoint("b", "ground", "col", (1, 0, 0))), gravity=(0, 0, 0))
+    st = machdyn.prepare(model)
+    system = machdyn.assemble(st, machdyn.place(st, {}))
+    assert has_body_damping(system)
+    cm = complex_modes(system, NONE)
+    order = np.argsort(k_mm)
+    assert cm.natural_frequency_hz == pytest.approx(np.sqrt(k_mm[order]) / (2 * np.pi),
+                                                    rel=1e-9)
+    assert cm.damping_ratio == pytest.approx(zeta[order], rel=1e-9)

@@ -358,6 +358,7 @@ def cmd_static(args) -> int:
 
 
 def cmd_frf(args) -> int:
+    from .analysis.damping import has_body_damping
     from .analysis.frf import dynamic_stiffness, point_frf
     from .analysis.operating import Stiffness, linearised
     from .io.atomic import OutputError
@@ -383,7 +384,7 @@ def cmd_frf(args) -> int:
     placement = place(structure, parse_pose(args.pose))
     system, _ = linearised(structure, placement, Stiffness(args.stiffness))
     modes = modal(system, n=args.modes, label=False)
-    method = "direct" if args.method == "direct" or any(
+    method = "direct" if args.method == "direct" or has_body_damping(system) or any(
         damping.joint_coefficients(c) is not None for c in placement.connections) else "modal"
     result = point_frf(system, args.at, dirs, response_at=args.response_at,
                        relative_to=args.relative_to, fmax_hz=args.fmax, lines=args.lines,
@@ -592,7 +593,8 @@ def _parser() -> argparse.ArgumentParser:
                    help="modes in the superposition (default 40; the rest by the residual)")
     f.add_argument("--method", choices=["modal", "direct"], default="modal",
                    help="modal superposition (default) or a direct solution at each line "
-                        "(also chosen where joints have dampers)")
+                        "(also chosen where joints have dampers or modal bodies their own "
+                        "damping)")
     f.add_argument("--stiffness", choices=["load", "ideal"], default="load",
                    help="joints at the operating point (load, default) or at zero load")
     f.add_argument("--out", metavar="DIR", help="write frf.csv, frf.json, frf.png and "

@@ -53,16 +53,74 @@ def _joint_triplets(system: System, damping: Damping):
     return np.concatenate(rows), np.concatenate(cols), np.concatenate(vals)
 
 
+def body_modal_damping(reduced, start: int):
+    """Triplets of a modal body's own damping: the ratios ``modal_damping`` of its
+    fixed-interface modes (a reduced body's data), on its modal coordinates. Where the
+    modal block is diagonal (the coordinates are the fixed-interface modes, as in a
+    Craig–Bampton body) ratio ``i`` belongs to coordinate ``i``:
+    ``C_ii = 2 zeta_i sqrt(K_ii M_ii)``. Otherwise, with the block's eigenvectors ``Psi``
+    (``K_mm Psi = M_mm Psi W^2``, ``Psi' M_mm Psi = I``, ascending),
+    ``C_mm = M_mm Psi diag(2 zeta_i w_i) Psi' M_mm``. Either way each fixed-interface mode
+    gets exactly its ratio."""
+    zeta = getattr(reduced, "modal_damping", None)
+    nm = reduced.n_modes
+    if zeta is None or nm == 0 or not np.any(zeta):
+        e = np.zeros(0, dtype=int)
+        return e, e, np.zeros(0)
+    zeta = np.broadcast_to(np.asarray(zeta, float), (nm,))
+    first = reduced.n_dof - nm
+    k = np.asarray(reduced.K, float)[first:, first:]
+    m = np.asarray(reduced.M, float)[first:, first:]
+    if _diagonal(k) and _diagonal(m):
+        # the coordinates are the modes (any order): ratio i on coordinate i
+        block = np.diag(2 * zeta * np.sqrt(np.clip(np.diag(k) * np.diag(m), 0, None)))
+    else:
+        # coupled coordinates: the ratios go to the block's modes in ascending frequency
+        w2, psi = la.eigh(k, m)
+        mpsi = m @ psi
+        block = (mpsi * (2 * zeta * np.sqrt(np.clip(w2, 0, None)))) @ mpsi.T
+    idx = start + first + np.arange(nm)
+    return np.repeat(idx, nm), np.tile(idx, nm), block.ravel()
+
+
+def _diagonal(a: np.ndarray) -> bool:
+    """Off-diagonal terms below 1e-9 of the geometric mean of their two diagonal terms
+    (scale-free: each entry against its own row and column)."""
+    d = np.sqrt(np.abs(np.diag(a)))
+    off = np.abs(a - np.diag(np.diag(a)))
+    return bool(np.all(off <= 1e-9 * np.outer(d, d)))
+
+
+def _body_triplets(system: System):
+    from ..bodies import ModalPart
+
+    parts = [(p.reduced, p.start) for p in system.structure.parts.values()
+             if isinstance(p, ModalPart)]
+    found = [body_modal_damping(r, s) for r, s in parts]
+    if not found:
+        e = np.zeros(0, dtype=int)
+        return e, e, np.zeros(0)
+    return tuple(np.concatenate(x) for x in zip(*found))
+
+
+def has_body_damping(system: System) -> bool:
+    """Whether a modal body of ``system`` brings damping ratios of its own."""
+    return _body_triplets(system)[2].size > 0
+
+
 def damping_matrix(system: System, damping: Damping) -> np.ndarray | sp.csr_matrix:
-    """The viscous damping matrix ``alpha M + beta K + sum B' C_j B`` over the full DOF space
-    (N s/m; dense or CSR like ``system.K``). The modal part is not in it (it needs modes:
-    see :func:`modal_damping_matrix`)."""
+    """The viscous damping matrix ``alpha M + beta K + sum B' C_j B`` plus the modal bodies'
+    own damping (:func:`body_modal_damping`) over the full DOF space (N s/m; dense or CSR
+    like ``system.K``). The modal part is not in it (it needs modes: see
+    :func:`modal_damping_matrix`)."""
     base = damping.alpha * system.M + damping.beta * system.K
     if not sp.issparse(base):
         base = np.asarray(base, dtype=float)
     else:
         base = sp.csr_matrix(base)
-    return add_triplets(base, *_joint_triplets(system, damping))
+    joints = _joint_triplets(system, damping)
+    bodies = _body_triplets(system)
+    return add_triplets(base, *(np.concatenate([a, b]) for a, b in zip(joints, bodies)))
 
 
 def reduce(system: System, c_full):

@@ -231,10 +231,10 @@ def _modal_frf(system, outs, ins, f, damping, modes, residual) -> FRF:
     c = np.zeros(wr.size)
     c[elastic] = 2 * damping.ratios(int(elastic.sum())) * wr[elastic]
     c += damping.alpha + damping.beta * wr**2
-    if damping.joints or damping.law_damping:
-        cj = damping_matrix(system, Damping(joints=damping.joints,
-                                            law_damping=damping.law_damping))
-        c += np.einsum("ir,ir->r", phi, np.asarray(cj @ phi))
+    # joint dampers and the modal bodies' own damping, by their modal projection
+    cj = damping_matrix(system, Damping(joints=damping.joints,
+                                        law_damping=damping.law_damping))
+    c += np.einsum("ir,ir->r", phi, np.asarray(cj @ phi))
     denom = wr[:, None] ** 2 - w[None, :] ** 2 + 1j * w[None, :] * c[:, None]  # (r, f)
     with np.errstate(divide="ignore", invalid="ignore"):
         h = np.einsum("or,ir,rf->oif", po, pi, 1.0 / denom)
