@@ -219,8 +219,43 @@ def frf(system: System, outputs, inputs=None, frequency_hz=None, *, method: str 
     return _direct_frf(system, outs, ins, f, damping, modes)
 
 
-def _modal_frf(system, outs, ins, f, damping, modes, residual) -> FRF:
-    w = 2 * np.pi * f
+@dataclass(frozen=True)
+class ModalReceptance:
+    """The modal superposition of :func:`frf` prepared once for a set of channels, to be
+    evaluated at any frequencies (:meth:`at`): modal participations ``po``, ``pi``, modal
+    frequencies ``wr`` (rad/s) and damping ``c`` (1/s), and the residual ``correction``
+    (out, in; m/N) of the truncated modes, with the static compliance ``static`` (None
+    without residual)."""
+
+    outputs: tuple
+    inputs: tuple
+    po: np.ndarray
+    pi: np.ndarray
+    wr: np.ndarray
+    c: np.ndarray
+    correction: np.ndarray | None
+    static: np.ndarray | None
+    mode_hz: np.ndarray
+    notes: tuple[str, ...]
+
+    def at(self, frequency_hz) -> FRF:
+        f = np.asarray(frequency_hz, dtype=float).ravel()
+        w = 2 * np.pi * f
+        denom = (self.wr[:, None] ** 2 - w[None, :] ** 2
+                 + 1j * w[None, :] * self.c[:, None])  # (r, f)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            h = np.einsum("or,ir,rf->oif", self.po, self.pi, 1.0 / denom)
+        if self.correction is not None:
+            h = h + self.correction[:, :, None]
+        return FRF(f, h, self.outputs, self.inputs, "modal", self.mode_hz, self.notes)
+
+
+def modal_receptance(system: System, outputs, inputs=None, *, damping: Damping = NONE,
+                     modes=None, residual: bool = True) -> ModalReceptance:
+    """:func:`frf`'s modal superposition for these channels, prepared once (``modes``: a
+    :class:`~machdyn.analysis.modal.ModalResult` of ``system``)."""
+    outs = _channels(system, outputs)
+    ins = outs if inputs is None else _channels(system, inputs)
     phi = modes.shapes
     so = np.column_stack([channel_vector(system, c) for c in outs])
     si = np.column_stack([channel_vector(system, c) for c in ins])
@@ -235,19 +270,23 @@ def _modal_frf(system, outs, ins, f, damping, modes, residual) -> FRF:
     cj = damping_matrix(system, Damping(joints=damping.joints,
                                         law_damping=damping.law_damping))
     c += np.einsum("ir,ir->r", phi, np.asarray(cj @ phi))
-    denom = wr[:, None] ** 2 - w[None, :] ** 2 + 1j * w[None, :] * c[:, None]  # (r, f)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        h = np.einsum("or,ir,rf->oif", po, pi, 1.0 / denom)
     notes = []
+    correction = static = None
     if residual:
         if modes.rigid.any():
             notes.append("no residual: the system has free motions (K is singular)")
         else:
-            static_part = np.einsum("or,ir,r->oi", po, pi, 1.0 / wr**2)
-            h = h + (static_compliance(system, outs, ins) - static_part)[:, :, None]
+            static = static_compliance(system, outs, ins)
+            correction = static - np.einsum("or,ir,r->oi", po, pi, 1.0 / wr**2)
     else:
         notes.append("no residual compensation of the truncated modes")
-    return FRF(f, h, outs, ins, "modal", modes.frequency_hz.copy(), tuple(notes))
+    return ModalReceptance(outs, ins, po, pi, wr, c, correction, static,
+                           modes.frequency_hz.copy(), tuple(notes))
+
+
+def _modal_frf(system, outs, ins, f, damping, modes, residual) -> FRF:
+    return modal_receptance(system, outs, ins, damping=damping, modes=modes,
+                            residual=residual).at(f)
 
 
 def _direct_frf(system, outs, ins, f, damping, modes) -> FRF:

@@ -95,7 +95,8 @@ def raise_if_mechanism(system: System, tangents=None):
     motions found (those without inertia only)."""
     from ..mechanism import free_motions
 
-    fm = free_motions(system, tangents)
+    known = system.free if tangents is None else None  # found once for these tangents
+    fm = known if known is not None else free_motions(system, tangents)
     if fm.count:
         raise MechanismError(list(fm.sentences), "static solution")
     return fm

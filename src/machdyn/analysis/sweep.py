@@ -163,10 +163,15 @@ def point_stiffness(system: System, modes: ModalResult, point: str, damping: Dam
     ``damping`` (modal superposition with the static residual, joint dampers by their modal
     projection, on a grid of 256 lines plus every mode's peak frequency), and the
     frequencies (Hz) of those minima."""
-    from .frf import Channel, dynamic_stiffness, frf
+    from .frf import Channel, dynamic_stiffness, modal_receptance
     from .stiffness import static_stiffness
 
-    c = np.diag(static_stiffness(system, point).compliance_m_per_N).copy()
+    chans = [Channel(point, d) for d in ("x", "y", "z")]
+    rec = modal_receptance(system, chans, chans, damping=damping, modes=modes)
+    if rec.static is not None:  # the residual's static compliance is the point's
+        c = np.diag(rec.static).copy()
+    else:
+        c = np.diag(static_stiffness(system, point).compliance_m_per_N).copy()
     el = ~modes.rigid
     f_modes = modes.frequency_hz[el]
     z = damping.ratios(f_modes.size) + damping.rayleigh_ratio(modes.omega[el])
@@ -174,16 +179,13 @@ def point_stiffness(system: System, modes: ModalResult, point: str, damping: Dam
     peaks = f_modes[keep] * np.sqrt(np.clip(1.0 - 2.0 * z[keep]**2, 0.0, None))
     grid_f = np.linspace(0.0, fmax_hz, 257)
     freq = np.unique(np.concatenate([grid_f, peaks]))
-    chans = [Channel(point, d) for d in ("x", "y", "z")]
-    h = frf(system, chans, chans, freq, damping=damping, modes=modes)
-    first = {d.channel.name: d for d in dynamic_stiffness(h)}
+    first = {d.channel.name: d for d in dynamic_stiffness(rec.at(freq))}
     # then a fine look around each channel's minimum (the true one need not sit on a peak)
     step = grid_f[1]
     local = np.unique(np.concatenate([np.linspace(max(first[ch.name].frequency_hz - step, 0),
                                                   min(first[ch.name].frequency_hz + step,
                                                       fmax_hz), 65) for ch in chans]))
-    h2 = frf(system, chans, chans, local, damping=damping, modes=modes)
-    second = {d.channel.name: d for d in dynamic_stiffness(h2)}
+    second = {d.channel.name: d for d in dynamic_stiffness(rec.at(local))}
     best = [min((first[ch.name], second[ch.name]), key=lambda d: d.min_N_per_m)
             for ch in chans]
     return c, np.array([d.min_N_per_m for d in best]), np.array([d.frequency_hz for d in best])
