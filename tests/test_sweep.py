@@ -479,6 +479,7 @@ def test_point_stiffness_maps(gantry, tmp_path):
     files = sweep_files(res)
     assert "point.csv" in files and sum(n.startswith("point_") for n in files) == 6
     assert sweep_json(res)["poses"][0]["point"]["name"] == "tcp"
+    assert sweep_json(res)["point_damping"] == "zeta = 0.03"
     one = sweep(gantry, grid({"X": [-0.3, 0.3]}), n=2, point="tcp")
     assert "point_stiffness.png" in sweep_files(one)
     with pytest.raises(machdyn.MachdynError, match="unknown point 'nose'"):

@@ -400,8 +400,10 @@ class SweepResult:
     frequency_ideal_hz: np.ndarray | None = None
     mac_ideal: np.ndarray | None = None
     #: with a mapped point: its name, compliance (m/N), minimum dynamic stiffness (N/m)
-    #: and the frequency (Hz) of that minimum, each ``[pose, direction x/y/z]``
+    #: and the frequency (Hz) of that minimum, each ``[pose, direction x/y/z]``, and the
+    #: damping of the dynamic stiffness
     point: str | None = None
+    point_damping: Damping | None = None
     compliance_m_per_N: np.ndarray | None = None
     dynamic_stiffness_N_per_m: np.ndarray | None = None
     dynamic_frequency_hz: np.ndarray | None = None
@@ -592,7 +594,8 @@ def sweep(model: Model, poses: list[dict[str, float]], n: int = 8,
             lambda mids, ends, pool: run(mids, ends, pool, len(pool), light))
         res = collect(axes, structure, results, order, macs, n, stiffness, warnings, added,
                       mac_threshold, compare_ideal)
-        return dataclasses.replace(res, point=point) if point is not None else res
+        return (dataclasses.replace(res, point=point, point_damping=damping)
+                if point is not None else res)
 
 
 def _refine(results: list[PoseResult], refs: list[int], axes: tuple[str, ...], n: int,

@@ -30,7 +30,8 @@ def sweep_json(result: SweepResult) -> dict:
     ``stiffness_N_per_m`` the normal stiffness; for ball screws the axial force (tension
     positive) and the axial stiffness; ``load_N`` is null where the statics has no solution.
     With a mapped point each pose has ``point``: ``{"name", "compliance_um_per_N",
-    "dynamic_stiffness_N_per_um", "dynamic_minimum_hz"}``, each by direction x, y, z.
+    "dynamic_stiffness_N_per_um", "dynamic_minimum_hz"}``, each by direction x, y, z, and
+    the top level ``point_damping`` says the damping of the dynamic stiffness.
     """
     ideal = result.frequency_ideal_hz is not None
     poses = []
@@ -75,7 +76,9 @@ def sweep_json(result: SweepResult) -> dict:
     return {"axes": list(result.axes), "stiffness": result.stiffness.value,
             "mac_threshold": float(result.mac_threshold),
             "refined_poses": int(result.refined_poses), "warnings": list(result.warnings),
-            "curves": curves, "poses": poses}
+            "curves": curves, "poses": poses,
+            **({"point_damping": result.point_damping.describe()}
+               if getattr(result, "point_damping", None) is not None else {})}
 
 
 def _csv(header: list[str], rows: list[list]) -> str:
