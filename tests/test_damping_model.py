@@ -233,3 +233,14 @@ def test_a_modal_bodys_own_damping_ratios_act_on_its_fixed_interface_modes(shuff
     assert cm.natural_frequency_hz == pytest.approx(np.sqrt(k_mm[order]) / (2 * np.pi),
                                                     rel=1e-9)
     assert cm.damping_ratio == pytest.approx(zeta[order], rel=1e-9)
+
+
+def test_a_springs_own_dampers_are_named_and_take_no_default(tmp_path, capsys):
+    p = tmp_path / "m.yaml"
+    p.write_text(block().replace("gravity: [0, 0, 0]\n", "gravity: [0, 0, 0]\npoints:\n"
+                                 "  tip: {body: block, at: [0, 0, 0]}\n")
+                 + "    damping: [300, 0, 0, 0, 0, 0]\n")
+    assert main(["frf", str(p), "--at", "tip", "--dir", "x", "--json", "--lines", "8"]) == 0
+    captured = capsys.readouterr()
+    assert "no damping section" not in captured.err
+    assert json.loads(captured.out)["damping"] == "spring dampers"

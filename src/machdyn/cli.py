@@ -163,20 +163,32 @@ def model_damping(model, zeta: float | None):
     """The damping of a command: the model's ``damping:`` section, its modal part replaced
     by ``--zeta`` where given; a model with no damping at all takes ``DEFAULT_ZETA`` (with
     a note on stderr)."""
-    from .model.core import SpringJoint
-
     if zeta is not None:
         if not (math.isfinite(zeta) and 0 <= zeta < 1):
             raise UsageError(f"--zeta must be a damping ratio in [0, 1), got {zeta}")
         return model.damping.with_modal(zeta)
-    springs = any(isinstance(j, SpringJoint) and any(getattr(j.law, "damping", ()))
-                  for j in model.joints)
-    if model.damping.is_empty and not springs:
+    if model.damping.is_empty and not _spring_dampers(model):
         print(f"machdyn: note: {model.source} has no damping section; modal damping "
               f"zeta = {DEFAULT_ZETA:g} is taken for every mode (--zeta sets another)",
               file=sys.stderr)
         return model.damping.with_modal(DEFAULT_ZETA)
     return model.damping
+
+
+def _spring_dampers(model) -> bool:
+    """Whether a spring of ``model`` has dampers of its own (its ``damping`` field)."""
+    from .model.core import SpringJoint
+
+    return any(isinstance(j, SpringJoint) and any(getattr(j.law, "damping", ()))
+               for j in model.joints)
+
+
+def damping_text(model, damping) -> str:
+    """:meth:`Damping.describe`, naming the springs' own dampers where they act too."""
+    text = damping.describe()
+    if damping.law_damping and _spring_dampers(model):
+        return "spring dampers" if text == "undamped" else f"{text}; spring dampers"
+    return text
 
 
 def _model(path: str | None):
@@ -312,7 +324,7 @@ def _damped_modes(model, system, modes, zeta) -> dict:
     damping = model_damping(model, zeta)
     n = int(np.count_nonzero(~modes.rigid))
     cm = complex_modes(system, damping, modes=modes, n=n)
-    return {"damping": damping.describe(),
+    return {"damping": damping_text(model, damping),
             "overdamped": int(np.count_nonzero(cm.real_roots < 0)),
             "modes": [{"index": i + 1, "frequency_hz": float(cm.frequency_hz[i]),
                        "natural_frequency_hz": float(cm.natural_frequency_hz[i]),
@@ -396,14 +408,14 @@ def cmd_frf(args) -> int:
         except OutputError as exc:
             raise OutputError(f"--out: {exc}") from None
     if args.json:
-        print(json.dumps(result.to_json() | {"damping": damping.describe()}))
+        print(json.dumps(result.to_json() | {"damping": damping_text(model, damping)}))
         return 0
     from rich.console import Console
     from rich.table import Table
 
     t = Table("channel", "min dynamic stiffness (N/µm)", "at (Hz)", "nearest mode (Hz)",
               title=f"{model.name}: FRF at {args.at}, {_pose_text(placement.pose)} "
-                    f"({method}; {damping.describe()}; 0 ... {args.fmax:g} Hz, "
+                    f"({method}; {damping_text(model, damping)}; 0 ... {args.fmax:g} Hz, "
                     f"{args.lines} lines)")
     for d in dynamic_stiffness(result, modes.frequency_hz):
         t.add_row(d.channel.name, f"{d.min_N_per_m / 1e6:.4g}", f"{d.frequency_hz:.1f}",
@@ -536,13 +548,8 @@ def _parser() -> argparse.ArgumentParser:
         description="Statics and dynamics of machine tools at every pose of their axes. "
                     "Without MODEL, commands use the built-in gantry example.")
     sub = p.add_subparsers(dest="command", required=True)
-    c = sub.add_parser("check", help="validate a model and summarise it")
-    c.add_argument("model", nargs="?", help="model file (YAML); default: built-in gantry")
-    c.add_argument("--json", action="store_true", help="print JSON to stdout")
-    c.set_defaults(func=cmd_check)
-    m = sub.add_parser("modes", help="natural frequencies and mode labels at a pose")
-    m.add_argument("model", nargs="?", help="model file (YAML); default: built-in gantry")
-    m.add_argument("--pose", help="axis positions in metres, e.g. X=0.2,Z=-0.1")
+    _command(sub, "check", "validate a model and summarise it", cmd_check, pose=False)
+    m = _command(sub, "modes", "natural frequencies and mode labels at a pose", cmd_modes)
     m.add_argument("--n", type=int, default=10, help="number of modes (default 10)")
     m.add_argument("--damped", action="store_true",
                    help="also the complex (damped) modes: damped and undamped natural "
@@ -551,12 +558,8 @@ def _parser() -> argparse.ArgumentParser:
                    help="with --damped: modal damping ratio of every mode, in place of the "
                         "model's modal damping")
     _operating_options(m)
-    m.add_argument("--json", action="store_true", help="print JSON to stdout")
-    m.set_defaults(func=cmd_modes)
-    st = sub.add_parser("static", help="static stiffness and deflection at a point, "
-                                       "absolute or relative to another point")
-    st.add_argument("model", nargs="?", help="model file (YAML); default: built-in gantry")
-    st.add_argument("--pose", help="axis positions in metres, e.g. X=0.2,Z=-0.1")
+    st = _command(sub, "static", "static stiffness and deflection at a point, absolute or "
+                                 "relative to another point", cmd_static)
     st.add_argument("--at", default="tcp", help="the point (default tcp)")
     st.add_argument("--relative-to", dest="relative_to", metavar="POINT",
                     help="a second point (the workpiece, the table): compliance of the "
@@ -569,12 +572,8 @@ def _parser() -> argparse.ArgumentParser:
                          "zero load (ideal)")
     st.add_argument("--gravity", metavar="GX,GY,GZ", help="gravity (m/s^2) instead of the "
                                                           "model's")
-    st.add_argument("--json", action="store_true", help="print JSON to stdout")
-    st.set_defaults(func=cmd_static)
-    f = sub.add_parser("frf", help="frequency response (receptance) at a point, direct and "
-                                   "cross, absolute or relative")
-    f.add_argument("model", nargs="?", help="model file (YAML); default: built-in gantry")
-    f.add_argument("--pose", help="axis positions in metres, e.g. X=0.2,Z=-0.1")
+    f = _command(sub, "frf", "frequency response (receptance) at a point, direct and "
+                             "cross, absolute or relative", cmd_frf)
     f.add_argument("--at", default="tcp", help="the point of the force (default tcp)")
     f.add_argument("--dir", default="x,y,z", help="directions of force and response, of x, "
                                                   "y, z, rx, ry, rz (default x,y,z)")
@@ -599,12 +598,9 @@ def _parser() -> argparse.ArgumentParser:
                    help="joints at the operating point (load, default) or at zero load")
     f.add_argument("--out", metavar="DIR", help="write frf.csv, frf.json, frf.png and "
                                                 "frf.uff (UFF 58) to DIR")
-    f.add_argument("--json", action="store_true", help="print JSON to stdout")
-    f.set_defaults(func=cmd_frf)
-    w = sub.add_parser("sweep", help="operating point and modes over many poses, modes "
-                                     "tracked by MAC")
-    w.add_argument("model", nargs="?", help="model file (YAML); default: built-in gantry "
-                                            "over X = -0.4..0.4 m")
+    w = _command(sub, "sweep", "operating point and modes over many poses, modes tracked "
+                               "by MAC", cmd_sweep, pose=False,
+                 model_help="model file (YAML); default: built-in gantry over X = -0.4..0.4 m")
     w.add_argument("--axis", action="append", metavar="AXIS=START:STOP:COUNT",
                    help="positions of one axis (m), a range or a list X=-0.4,0,0.4; repeat "
                         "for a grid")
@@ -621,8 +617,18 @@ def _parser() -> argparse.ArgumentParser:
                    help="run the poses on a dask.distributed scheduler (tcp://host:8786), or "
                         "local:N for a local cluster of N processes")
     w.add_argument("--out", metavar="DIR", help="write CSV, JSON and PNG plots to DIR")
-    w.add_argument("--json", action="store_true", help="print JSON to stdout")
-    w.set_defaults(func=cmd_sweep)
+    return p
+
+
+def _command(sub, name: str, text: str, func, pose: bool = True,
+             model_help: str = "model file (YAML); default: built-in gantry"):
+    """A subcommand with what every command takes: MODEL, --json (and --pose)."""
+    p = sub.add_parser(name, help=text)
+    p.add_argument("model", nargs="?", help=model_help)
+    if pose:
+        p.add_argument("--pose", help="axis positions in metres, e.g. X=0.2,Z=-0.1")
+    p.add_argument("--json", action="store_true", help="print JSON to stdout")
+    p.set_defaults(func=func)
     return p
 
 

@@ -91,12 +91,18 @@ def _diagonal(a: np.ndarray) -> bool:
     return bool(np.all(off <= 1e-9 * np.outer(d, d)))
 
 
-def _body_triplets(system: System):
+def _damped_bodies(system: System) -> list:
+    """``(reduced body, first DOF)`` of each modal body with damping ratios of its own."""
     from ..bodies import ModalPart
 
-    parts = [(p.reduced, p.start) for p in system.structure.parts.values()
-             if isinstance(p, ModalPart)]
-    found = [body_modal_damping(r, s) for r, s in parts]
+    return [(p.reduced, p.start) for p in system.structure.parts.values()
+            if isinstance(p, ModalPart) and p.reduced.n_modes
+            and getattr(p.reduced, "modal_damping", None) is not None
+            and np.any(p.reduced.modal_damping)]
+
+
+def _body_triplets(system: System):
+    found = [body_modal_damping(r, s) for r, s in _damped_bodies(system)]
     if not found:
         e = np.zeros(0, dtype=int)
         return e, e, np.zeros(0)
@@ -105,7 +111,7 @@ def _body_triplets(system: System):
 
 def has_body_damping(system: System) -> bool:
     """Whether a modal body of ``system`` brings damping ratios of its own."""
-    return _body_triplets(system)[2].size > 0
+    return bool(_damped_bodies(system))
 
 
 def damping_matrix(system: System, damping: Damping) -> np.ndarray | sp.csr_matrix:
