@@ -4,8 +4,6 @@ Field names and units here are the file format documented in docs/model-format.m
 loader converts a checked file into :mod:`machdyn.model.core` objects.
 """
 
-from __future__ import annotations
-
 from typing import Annotated, Any, Literal, Union
 
 import numpy as np
@@ -118,7 +116,10 @@ Inertia = Annotated[Any, BeforeValidator(_inertia)]
 
 
 class Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+    # defer_build: the validator is built once, for ModelSpec, on the first file read,
+    # instead of one validator per class at import (the nested ones are never used alone)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False,
+                              defer_build=True)
 
 
 # ---------------------------------------------------------------- materials
