@@ -118,6 +118,88 @@ def connection_tangent(c: Connection, delta: np.ndarray | None = None) -> np.nda
     return c.law.evaluate(np.zeros(6) if delta is None else delta)[1]
 
 
+def evaluate_laws(conns, deltas: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Forces (k, 6) and tangents (k, 6, 6) of the connections ``conns`` at their relative
+    motions ``deltas`` (k, 6): the connections that share a law object in one call of its
+    ``evaluate_many`` where it has one, the others one by one."""
+    k = len(conns)
+    f, kt = np.empty((k, 6)), np.empty((k, 6, 6))
+    by_law: dict[int, list[int]] = {}
+    for i, c in enumerate(conns):
+        by_law.setdefault(id(c.law), []).append(i)
+    for idx in by_law.values():
+        law = conns[idx[0]].law
+        many = getattr(law, "evaluate_many", None)
+        if many is not None:
+            f[idx], kt[idx] = many(deltas[idx])
+            continue
+        for i in idx:
+            fi, ki = law.evaluate(deltas[i])
+            f[i], kt[i] = fi, ki
+    return f, kt
+
+
+@dataclass(frozen=True)
+class JointBlocks:
+    """Connections gathered to be evaluated together, built once for a placement: their
+    DOF and operators ``B`` stacked by DOF count (``groups``: ``(indices, dofs (g, d),
+    B (g, 6, d))``), and the rows and columns of their ``B' K B`` blocks in the global
+    matrices (``rows``, ``cols``, in the order of the groups)."""
+
+    n: int
+    size: int
+    groups: tuple
+    rows: np.ndarray
+    cols: np.ndarray
+
+    @classmethod
+    def of(cls, conns, n: int) -> JointBlocks:
+        by_size: dict[int, list[int]] = {}
+        for i, c in enumerate(conns):
+            if c.dofs.size:
+                by_size.setdefault(c.dofs.size, []).append(i)
+        groups, rows, cols = [], [], []
+        for d, idx in by_size.items():
+            dofs = np.array([conns[i].dofs for i in idx])
+            groups.append((np.array(idx), dofs, np.array([conns[i].B for i in idx])))
+            rows.append(np.repeat(dofs, d, axis=1).ravel())
+            cols.append(np.tile(dofs, (1, d)).ravel())
+        empty = np.zeros(0, dtype=int)
+        return cls(n, len(conns), tuple(groups), np.concatenate(rows) if rows else empty,
+                   np.concatenate(cols) if cols else empty)
+
+    def deltas(self, q: np.ndarray) -> np.ndarray:
+        """Relative motions (k, 6) ``B @ q[dofs]`` of every connection (zero without DOF)."""
+        out = np.zeros((self.size, 6))
+        for idx, dofs, b in self.groups:
+            out[idx] = (b @ q[dofs][:, :, None])[:, :, 0]
+        return out
+
+    def forces(self, f: np.ndarray) -> np.ndarray:
+        """Nodal loads (n,) ``sum B' f`` of the connections' forces ``f`` (k, 6)."""
+        out = np.zeros(self.n)
+        for idx, dofs, b in self.groups:
+            v = (np.swapaxes(b, 1, 2) @ f[idx][:, :, None])[:, :, 0]
+            out += np.bincount(dofs.ravel(), weights=v.ravel(), minlength=self.n)
+        return out
+
+    def values(self, tangents: np.ndarray) -> np.ndarray:
+        """The entries of the ``B' K_t B`` blocks at ``rows``, ``cols`` for the joint-frame
+        tangents (k, 6, 6)."""
+        vals = [(np.swapaxes(b, 1, 2) @ tangents[idx] @ b).ravel()
+                for idx, _, b in self.groups]
+        return np.concatenate(vals) if vals else np.zeros(0)
+
+    def add_to(self, base, tangents: np.ndarray):
+        """``base`` plus ``B' K_t B`` of every connection (a new matrix, dense or CSR)."""
+        vals = self.values(tangents)
+        if issparse(base) or not len(vals):
+            return add_triplets(base, self.rows, self.cols, vals)
+        out = base.copy()
+        np.add.at(out.reshape(-1), self.rows * self.n + self.cols, vals)
+        return out
+
+
 def joint_triplets(conns, tangents):
     """``(rows, cols, vals)`` of ``B' K_t B`` of every connection."""
     rows, cols, vals = [], [], []

@@ -13,9 +13,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import ConvergenceError
-from ..placement import Connection, ConnectionKind, Placement
+from ..placement import ConnectionKind, Placement
 from ..structure import Structure
-from ..system import System, add_joints, assemble, connection_tangent
+from ..system import JointBlocks, System, assemble, evaluate_laws
 from .static import Factorised, gravity_load, point_load, raise_if_mechanism
 
 
@@ -94,6 +94,8 @@ class OperatingPoint:
     #: with every joint linear: the factorised reduced stiffness of the (one) Newton step,
     #: which is the linearised system's own (None otherwise)
     factor: object = field(default=None, repr=False, compare=False)
+    #: the load-dependent joints gathered for evaluation (:class:`~machdyn.system.JointBlocks`)
+    blocks: object = field(default=None, repr=False, compare=False)
 
     @property
     def tangents(self) -> tuple[np.ndarray, ...]:
@@ -104,13 +106,6 @@ class OperatingPoint:
             if j.name == name:
                 return j
         raise KeyError(name)
-
-
-def _evaluate(c: Connection, q: np.ndarray):
-    """``(delta, f, K)`` of a load-dependent connection at the displacements ``q``."""
-    delta = c.B @ q[c.dofs] if c.dofs.size else np.zeros(6)
-    f, k = c.law.evaluate(delta)
-    return delta, np.asarray(f, float), np.asarray(k, float)
 
 
 def external_load(structure: Structure, placement: Placement, gravity=None,
@@ -140,12 +135,6 @@ def external_load(structure: Structure, placement: Placement, gravity=None,
 START_FRACTION = 1e-2
 
 
-def _newton_tangent(c: Connection, k: np.ndarray) -> np.ndarray:
-    ref = c.law.reference_stiffness()
-    small = np.abs(k).sum() < START_FRACTION * np.abs(ref).sum()
-    return ref if small else k
-
-
 def operating_point(structure: Structure, placement: Placement, gravity=None,
                     loads: dict[str, np.ndarray] | None = None, tol: float = 1e-8,
                     max_iter: int = 40,
@@ -165,11 +154,21 @@ def operating_point(structure: Structure, placement: Placement, gravity=None,
     """
     conns = placement.connections
     ideal = stiffness is Stiffness.IDEAL
-    # a linear law's tangent is its reference stiffness; load-dependent ones at zero motion
-    tangent0 = [c.law.reference_stiffness() if c.law.linear else connection_tangent(c)
-                for c in conns]
     linear = [ideal or c.law.linear for c in conns]
     nl = [i for i, lin in enumerate(linear) if not lin]
+    nl_conns = [conns[i] for i in nl]
+    # the load-dependent joints evaluated together (one call per law, one scatter)
+    blocks = JointBlocks.of(nl_conns, structure.n_dof)
+    refs = np.array([c.law.reference_stiffness() for c in nl_conns]).reshape(-1, 6, 6)
+    # a linear law's tangent is its reference stiffness; load-dependent ones at zero motion
+    tangent0 = [c.law.reference_stiffness() for c in conns]
+    laws = [i for i, c in enumerate(conns) if not c.law.linear]
+    zero = np.zeros((len(laws), 6))
+    f0, k0 = evaluate_laws([conns[i] for i in laws], zero)
+    for i, k in zip(laws, k0):
+        tangent0[i] = k
+    # the load-dependent joints at u = 0 (nl is laws, or empty with IDEAL)
+    ev = (zero, f0, k0) if nl else (zero[:0], f0[:0], k0[:0])
     # the linear joints once; per Newton step only the load-dependent ones
     base = assemble(structure, placement, tuple(
         k if lin else np.zeros((6, 6)) for k, lin in zip(tangent0, linear)))
@@ -184,26 +183,21 @@ def operating_point(structure: Structure, placement: Placement, gravity=None,
     u = np.zeros(structure.n_dof)
 
     def state(q):
-        ev = [_evaluate(conns[i], q) for i in nl]
-        fint = np.asarray(k_lin @ q).ravel()
-        for i, (_, fj, _) in zip(nl, ev):
-            c = conns[i]
-            if c.dofs.size:
-                np.add.at(fint, c.dofs, c.B.T @ fj)
+        ev = _joint_states(blocks, nl_conns, q)
+        fint = np.asarray(k_lin @ q).ravel() + blocks.forces(ev[1])
         return ev, base.restrict(f - fint)
 
-    ev, r = state(u)
+    r = base.restrict(f - np.asarray(k_lin @ u).ravel() - blocks.forces(ev[1]))
     prev = ev
     norm = float(np.linalg.norm(r))
     it = 0
     stalled = False
-    nl_conns = [conns[i] for i in nl]
     while norm > tol * scale and not stalled:
         if it >= max_iter:
             raise _not_converged(nl_conns, ev, prev, norm / scale, it)
         it += 1
-        newton = [_newton_tangent(c, e[2]) for c, e in zip(nl_conns, ev)]
-        k_t = add_joints(k_lin, nl_conns, newton)
+        newton = _newton_tangents(ev[2], refs)
+        k_t = blocks.add_to(k_lin, newton)
         tangents = list(tangent0)
         for i, kt in zip(nl, newton):
             tangents[i] = kt
@@ -223,11 +217,12 @@ def operating_point(structure: Structure, placement: Placement, gravity=None,
         # at round-off: the residual no longer falls and the step is negligible
         stalled = n_new >= norm and np.linalg.norm(du) <= 1e-10 * np.linalg.norm(u)
         prev, ev, r, norm = ev, ev_new, r_new, min(n_new, norm) if stalled else n_new
-    states = dict(zip(nl, ev))
+    where = {i: k for k, i in enumerate(nl)}
     joints = []
     for i, c in enumerate(conns):
-        if i in states:
-            d, fj, kj = states[i]
+        if i in where:
+            k = where[i]
+            d, fj, kj = ev[0][k], ev[1][k], ev[2][k]
         else:
             d = c.B @ u[c.dofs] if c.dofs.size else np.zeros(6)
             kj = tangent0[i]
@@ -236,7 +231,23 @@ def operating_point(structure: Structure, placement: Placement, gravity=None,
     # without load-dependent joints the one Newton matrix is the linearised stiffness
     factor = fact if (it and not nl) else None
     return OperatingPoint(placement.pose, u, f, tuple(joints), it, norm / scale,
-                          _rating_warnings(conns, joints), base, tuple(nl), checked, factor)
+                          _rating_warnings(conns, joints), base, tuple(nl), checked, factor,
+                          blocks)
+
+
+def _joint_states(blocks: JointBlocks, conns, q: np.ndarray):
+    """``(delta (k, 6), f (k, 6), K (k, 6, 6))`` of the load-dependent connections at the
+    displacements ``q``."""
+    delta = blocks.deltas(q)
+    f, k = evaluate_laws(conns, delta)
+    return delta, f, k
+
+
+def _newton_tangents(k: np.ndarray, refs: np.ndarray) -> np.ndarray:
+    """Newton's matrix of each joint: its tangent, or its reference where the tangent is
+    below :data:`START_FRACTION` of it (an unloaded carriage without preload)."""
+    small = np.abs(k).sum(axis=(1, 2)) < START_FRACTION * np.abs(refs).sum(axis=(1, 2))
+    return np.where(small[:, None, None], refs, k)
 
 
 def _rating_warnings(conns, joints) -> tuple[str, ...]:
@@ -252,8 +263,8 @@ def _rating_warnings(conns, joints) -> tuple[str, ...]:
 
 def _not_converged(conns, last, prev, residual, it) -> ConvergenceError:
     """Name the joint whose tangent changed most in the last Newton step."""
-    change = [np.linalg.norm(a[2] - b[2]) / max(np.linalg.norm(a[2]), 1e-30)
-              for a, b in zip(last, prev)]
+    change = [np.linalg.norm(a - b) / max(np.linalg.norm(a), 1e-30)
+              for a, b in zip(last[2], prev[2])]
     worst = conns[int(np.argmax(change))] if change else None
     who = f"; joint {worst.name!r} (of {worst.joint!r}) changed most in the last step" if worst \
         else ""
@@ -273,8 +284,8 @@ def linearised(structure: Structure, placement: Placement,
     op = operating_point(structure, placement, gravity, loads, stiffness=stiffness)
     conns = placement.connections
     base = op.base
-    k = add_joints(base.K, [conns[i] for i in op.nonlinear],
-                   [op.joints[i].stiffness for i in op.nonlinear])
+    k = op.blocks.add_to(base.K, np.array([op.joints[i].stiffness for i in op.nonlinear])
+                         .reshape(-1, 6, 6))
     return System(structure, placement, base.M, k, base.T, op.tangents, base.kept,
                   _known_free(structure, conns, op), op.warnings, op.factor), op
 

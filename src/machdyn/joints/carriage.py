@@ -511,6 +511,20 @@ class HertzCarriage:
         k = (1.5 * self._c) * root
         return q @ G, (G.T * k) @ G
 
+    def evaluate_many(self, deltas) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`evaluate` of several carriages of this law at once: ``deltas`` (g, 6)
+        gives forces (g, 6) and tangents (g, 6, 6)."""
+        d = np.asarray(deltas, dtype=float)
+        if d.ndim != 2 or d.shape[1] != 6:
+            raise ValueError(f"deltas must be (g, 6) relative motions, got shape {d.shape}")
+        G = self._G
+        a = d @ G.T + self._a0
+        np.maximum(a, 0.0, out=a)
+        root = np.sqrt(a)
+        q = self._c * a * root
+        k = (1.5 * self._c) * root
+        return q @ G, (G.T[None] * k[:, None, :]) @ G
+
     # ------------------------------------------------------------------ operating points
     def normal_displacement(self, load: float) -> float:
         """The normal relative motion ``delta[2]`` (m) that carries the carriage load ``load``
