@@ -1791,6 +1791,20 @@ def _command(sub, name: str, text: str, func, pose: bool = True,
     return p
 
 
+def _exit_without_collecting() -> None:
+    """Spare the interpreter's exit the garbage collections over every object alive (about
+    40 ms of a 300 ms ``machdyn check``, most of them numpy's, pydantic's and rich's module
+    state, which the process frees on exit anyway): those objects move to the collector's
+    permanent generation (:func:`gc.freeze`), which exit does not scan. Nothing is skipped
+    that exit guarantees: Python promises no finalizer (``__del__``) of an object that still
+    exists at exit; standard output is flushed and atexit handlers run as before. Only for
+    the process's own command line, never for a caller of :func:`main` in a longer-lived
+    process, whose objects must stay collectable."""
+    import gc
+
+    gc.freeze()
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run one command; exit code 0, 2 for invalid input (MachdynError), 130 on Ctrl-C."""
     try:
@@ -1801,7 +1815,10 @@ def main(argv: list[str] | None = None) -> int:
         # about a thousand DOF) and its large ones go to SuperLU and ARPACK, which do not
         # use BLAS threads; parallelism is across poses (--jobs)
         with blas_threads_small():
-            return args.func(args)
+            code = args.func(args)
+        if argv is None:  # the process's own command line (machdyn, python -m machdyn)
+            _exit_without_collecting()
+        return code
     except MachdynError as exc:
         print(f"machdyn: error: {exc}", file=sys.stderr)
         return 2
