@@ -127,3 +127,21 @@ def test_operating_point_equals_newton_joint_by_joint(pose):
     for name, fj in forces.items():
         np.testing.assert_allclose(op.joint(name).force, fj, rtol=1e-9,
                                    atol=1e-10 * np.abs(fj).max())
+
+
+@pytest.mark.parametrize("model, pose", CASES)
+def test_labels_of_all_modes_at_once_equal_each_mode_alone(model, pose):
+    from machdyn.analysis.sweep import elastic_modes, pose_system
+    from machdyn.labels import _rotation, dominant_motion, label_modes
+
+    st = prepare(model)
+    pl, system, _, _ = pose_system(st, pose)
+    res = elastic_modes(system, 12)
+    shapes, omega2 = res.shapes, res.omega**2
+    got = label_modes(st, shapes, omega2, pl.frames)
+    for k, label in enumerate(got):
+        name = label.split(":")[0]
+        b = st.parts[name]
+        one = dominant_motion(st, name, shapes[b.start:b.stop, k], omega2[k],
+                              _rotation(pl.frames, name))
+        assert label == f"{name}: {one}"

@@ -72,36 +72,53 @@ def dominant_motion(structure: Structure, name: str, phi_b: np.ndarray,
     ``phi_b`` is in the body's own axes; ``rotation`` turns them into the machine frame at
     the pose (directions are named in the machine frame).
     """
+    return dominant_motions(structure, name, np.asarray(phi_b)[:, None],
+                            np.array([strain_energy], float), rotation)[0]
+
+
+def dominant_motions(structure: Structure, name: str, phi_b: np.ndarray,
+                     strain_energy: np.ndarray, rotation: np.ndarray | None = None
+                     ) -> list[str]:
+    """:func:`dominant_motion` of every column of ``phi_b`` (n_body_dof, k), with the
+    strain energies ``strain_energy`` (k,), all columns at once."""
     b = structure.bodies[name]
     blk = structure.body_blocks[name]
     q = blk.fit @ phi_b
-    deforming = False
-    if strain_energy > 0 and np.any(blk.K):
-        deforming = float(phi_b @ blk.K @ phi_b) > 0.5 * strain_energy
-    if deforming and not isinstance(b, BeamPart):
-        return "deformation"  # a modal body's own mode
-    if not deforming:
-        m6 = blk.m6
-        if rotation is not None:  # the rigid motion and its inertia in machine axes
-            t = np.kron(np.eye(2), rotation)
-            q, m6 = t @ q, t @ m6 @ t.T
-        parts = q**2 * np.diag(m6)
-        k = int(np.argmax(parts))
-        return f"translation {'XYZ'[k]}" if k < 3 else _ROT[k - 3]
-    n_node = 6 * len(b.nodes)  # the bubbles are internal to elements: nodes only
-    res = (phi_b - blk.R @ q)[:n_node].reshape(-1, 6)
-    lam = b.frame if rotation is None else b.frame @ rotation.T
-    u_loc = res[:, :3] @ b.frame.T  # local u, v, w
-    t_loc = res[:, 3:] @ b.frame.T
-    axial, v, w = (u_loc**2).sum(axis=0)
-    # torsion measured by the rim motion of a section of unit radius of gyration
-    torsion = (t_loc[:, 0] ** 2).sum() * _gyration2(structure, b)
-    k = int(np.argmax([axial, v, w, torsion]))
-    if k == 0:
-        return f"axial ({direction_name(lam[0])})"
-    if k == 3:
-        return f"torsion (about {direction_name(lam[0])})"
-    return f"bending ({direction_name(lam[k])})"
+    energy = np.asarray(strain_energy, float)
+    deforming = np.zeros(phi_b.shape[1], dtype=bool)
+    if np.any(energy > 0) and np.any(blk.K):
+        own = np.einsum("ij,ij->j", phi_b, blk.K @ phi_b)
+        deforming = (energy > 0) & (own > 0.5 * energy)
+    qm, m6 = q, blk.m6
+    if rotation is not None:  # the rigid motion and its inertia in machine axes
+        t = np.kron(np.eye(2), rotation)
+        qm, m6 = t @ q, t @ m6 @ t.T
+    rigid = np.argmax(qm**2 * np.diag(m6)[:, None], axis=0)
+    beam = isinstance(b, BeamPart)
+    if beam and deforming.any():
+        n_node = 6 * len(b.nodes)  # the bubbles are internal to elements: nodes only
+        res = (phi_b - blk.R @ q)[:n_node].reshape(-1, 6, phi_b.shape[1])
+        lam = b.frame if rotation is None else b.frame @ rotation.T
+        u_loc = np.einsum("ba,nak->nbk", b.frame, res[:, :3])  # local u, v, w
+        t_loc = np.einsum("a,nak->nk", b.frame[0], res[:, 3:])
+        axial, v, w = (u_loc**2).sum(axis=0)
+        # torsion measured by the rim motion of a section of unit radius of gyration
+        torsion = (t_loc**2).sum(axis=0) * _gyration2(structure, b)
+        kind = np.argmax(np.array([axial, v, w, torsion]), axis=0)
+    out = []
+    for j in range(phi_b.shape[1]):
+        if not deforming[j]:
+            k = int(rigid[j])
+            out.append(f"translation {'XYZ'[k]}" if k < 3 else _ROT[k - 3])
+        elif not beam:
+            out.append("deformation")  # a modal body's own mode
+        elif kind[j] == 0:
+            out.append(f"axial ({direction_name(lam[0])})")
+        elif kind[j] == 3:
+            out.append(f"torsion (about {direction_name(lam[0])})")
+        else:
+            out.append(f"bending ({direction_name(lam[kind[j]])})")
+    return out
 
 
 def _gyration2(structure: Structure, b: BeamPart) -> float:
@@ -122,11 +139,16 @@ def label_modes(structure: Structure, shapes: np.ndarray, omega2,
     ms = np.asarray(structure.M @ shapes)
     energy = np.array([np.einsum("ij,ij->j", shapes[b.start:b.stop], ms[b.start:b.stop])
                        for b in blocks])
-    out = []
-    for k, i in enumerate(np.argmax(energy, axis=0)):
+    owner = np.argmax(energy, axis=0)
+    omega2 = np.asarray(omega2, float)
+    out = [""] * shapes.shape[1]
+    for i in np.unique(owner):  # each body's modes together
         b = blocks[int(i)]
-        out.append(f"{b.name}: " + dominant_motion(
-            structure, b.name, shapes[b.start:b.stop, k], omega2[k], _rotation(frames, b.name)))
+        cols = np.flatnonzero(owner == i)
+        words = dominant_motions(structure, b.name, shapes[b.start:b.stop, cols],
+                                 omega2[cols], _rotation(frames, b.name))
+        for k, w in zip(cols, words):
+            out[k] = f"{b.name}: {w}"
     return tuple(out)
 
 
