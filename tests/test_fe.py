@@ -238,41 +238,84 @@ def test_mesh_convergence(beam_meshes):
     assert np.all(errors[-1] < 0.003)
 
 
-def test_craig_bampton_converges_to_the_full_model(small_beam):
-    """Cantilever with a free tip point (distributing coupling): the reduced model's first
-    six frequencies fall towards the unreduced model's (sparse eigen solve of the same
-    coupled matrices) as fixed-interface modes are added, always from above."""
+def _cantilever_errors(small_beam, inertia: bool) -> np.ndarray:
+    """Relative errors of the first six frequencies of the reduced cantilever with a free
+    tip point (distributing coupling) against the unreduced model's (sparse eigen solve of
+    the same coupled matrices), with 0, 2, 4, 8, 16 and 32 fixed-interface modes."""
     itfs = beam_interfaces()
     k, m = fe.stiffness(small_beam, STEEL), fe.mass(small_beam, STEEL)
     t = fe.couple(small_beam, itfs, m.diagonal()).T
     kc, mc = (t.T @ k @ t).tocsc()[6:, 6:], (t.T @ m @ t).tocsc()[6:, 6:]
-    lam = sla.eigsh(kc, k=6, M=mc, sigma=0, which="LM")[0]
+    lam = sla.eigsh(kc, k=6, M=mc, sigma=0, which="LM", tol=1e-14)[0]
     full = np.sort(np.sqrt(lam)) / (2 * np.pi)
     errors = []
     for n in (0, 2, 4, 8, 16, 32):
-        body = fe.reduce_mesh(small_beam, STEEL, itfs, n_modes=n).body
-        f = cantilever_frequencies(body)[0][:6]
-        errors.append(f / full - 1)
-    errors = np.array(errors)
+        body = fe.reduce_mesh(small_beam, STEEL, itfs, n_modes=n, inertia=inertia).body
+        errors.append(cantilever_frequencies(body)[0][:6] / full - 1)
+    return np.array(errors)
+
+
+def test_craig_bampton_converges_to_the_full_model(small_beam):
+    """Plain Craig–Bampton: the first six frequencies fall towards the unreduced model's as
+    fixed-interface modes are added, always from above."""
+    errors = _cantilever_errors(small_beam, inertia=False)
     assert np.all(errors > -1e-10)                                # from above
     assert np.all(np.diff(errors, axis=0) <= 1e-10)               # never worse
     assert np.all(errors[-1] < 0.05 * errors[1])                  # and converging
     assert errors[-1].max() < 1e-4 and errors[0].max() > 1e-2
 
 
+def test_inertia_corrections_converge_from_above_and_beat_plain_craig_bampton(small_beam):
+    """With the inertia corrections the basis holds plain Craig–Bampton's, so every
+    frequency is at least as close (Ritz values in a larger subspace), still from above
+    and never worse with more modes; without any mode they already do better than plain
+    Craig–Bampton with four."""
+    plain = _cantilever_errors(small_beam, inertia=False)
+    errors = _cantilever_errors(small_beam, inertia=True)
+    assert np.all(errors > -1e-9)                                 # from above
+    assert np.all(np.diff(errors, axis=0) <= 1e-9)                # never worse
+    assert np.all(errors <= plain + 1e-9)
+    assert errors[0].max() < 0.1 * plain[0].max()
+    assert errors[0].max() < plain[2].max()
+
+
 def test_fixed_interface_modes_and_fmax(small_beam):
     itfs = beam_interfaces()
-    red = fe.reduce_mesh(small_beam, STEEL, itfs, n_modes=10, keep_shapes=True)
+    red = fe.reduce_mesh(small_beam, STEEL, itfs, n_modes=10, keep_shapes=True,
+                         inertia=False)
     cb = red.cb
-    assert cb.phi.shape == (red.coupled.T.shape[1] - 12, 10)
+    assert cb.phi.shape == (red.coupled.T.shape[1] - 12, 10) and cb.n_corrections == 0
     # mass-normalised, and K_r's modal block is diag(omega^2)
     assert np.allclose(red.body.M[12:, 12:], np.eye(10), atol=1e-10)
     assert np.allclose(np.diag(red.body.K[12:, 12:]), (2 * np.pi * cb.frequency_hz) ** 2)
     fmax = 0.5 * (cb.frequency_hz[6] + cb.frequency_hz[7])
-    by_f = fe.reduce_mesh(small_beam, STEEL, itfs, fmax=fmax).cb
+    by_f = fe.reduce_mesh(small_beam, STEEL, itfs, fmax=fmax, inertia=False).cb
     assert by_f.n_modes == 7
     assert np.allclose(by_f.frequency_hz, cb.frequency_hz[:7], rtol=1e-9)
-    assert fe.reduce_mesh(small_beam, STEEL, itfs, n_modes=3, fmax=fmax).cb.n_modes == 3
+    assert fe.reduce_mesh(small_beam, STEEL, itfs, n_modes=3, fmax=fmax,
+                          inertia=False).cb.n_modes == 3
+
+
+def test_inertia_corrections_keep_the_craig_bampton_form(small_beam):
+    """With the corrections (the default) the interior vectors are the Ritz vectors of the
+    fixed-interface problem: mass-orthonormal, the modal block of K_r diagonal with their
+    Ritz values, the boundary uncoupled in K_r. The subspace holds the ten exact modes, so
+    the ten lowest Ritz values are their frequencies (Ritz values lie above the exact ones
+    and below the ten-mode space's); the twelve corrections come after them."""
+    itfs = beam_interfaces()
+    plain = fe.reduce_mesh(small_beam, STEEL, itfs, n_modes=10, inertia=False).cb
+    red = fe.reduce_mesh(small_beam, STEEL, itfs, n_modes=10, keep_shapes=True)
+    cb = red.cb
+    assert (cb.n_modes, cb.n_corrections) == (22, 12)
+    assert cb.phi.shape == (red.coupled.T.shape[1] - 12, 22)
+    assert np.allclose(red.body.M[12:, 12:], np.eye(22), atol=1e-10)
+    k_modal = red.body.K[12:, 12:]
+    assert np.allclose(k_modal, np.diag((2 * np.pi * cb.frequency_hz) ** 2), rtol=0,
+                       atol=1e-9 * k_modal.max())
+    assert np.abs(red.body.K[:12, 12:]).max() < 1e-9 * np.abs(red.body.K).max()
+    assert np.allclose(cb.frequency_hz[:10], plain.frequency_hz, rtol=1e-9)
+    assert np.all(cb.frequency_hz[10:] > plain.frequency_hz[-1])
+    assert "10 fixed-interface modes, 12 inertia corrections" in red.body.source
 
 
 # -- couplings --------------------------------------------------------------------------
@@ -399,7 +442,7 @@ def test_overlapping_distributing_patches_and_reduced_body_checks():
     body = red.body
     check_reduced(body)
     assert body.node_sets == {"rail": (1, 2)}
-    assert body.n_dof == 4 * 6 + 8
+    assert body.n_dof == 4 * 6 + 8 + 4 * 6      # 8 modes and 24 inertia corrections
     m = STEEL.density * a * b * c
     assert body.mass == pytest.approx(m, rel=1e-9)
     expect = m / 12 * np.diag([b**2 + c**2, a**2 + c**2, a**2 + b**2])
@@ -614,8 +657,11 @@ def test_progress_bar_and_a_sections_material(capsys):
     sec = material(STEEL.E, STEEL.density, nu=STEEL.nu)
     shown = fe.reduce_solid(mesh, sec, itfs, n_modes=3, cache=False, progress=True)
     assert capsys.readouterr().out == ""
-    assert np.allclose(shown.K, quiet.K, rtol=1e-12, atol=1e-12 * np.abs(quiet.K).max())
+    # the same matrices to round-off (nu comes back from E / 2G - 1; the corrections' Ritz
+    # values carry the round-off of their projection, about 1e-12 of the largest)
+    assert np.allclose(shown.K, quiet.K, rtol=1e-10, atol=1e-12 * np.abs(quiet.K).max())
     with pytest.raises(ModelError, match="material"):
         fe.reduce_solid(mesh, "steel", itfs, cache=False)
     # the default number of modes, also where the interior is small enough to solve densely
-    assert fe.reduce_mesh(mesh, STEEL, itfs).body.n_modes == 20
+    default = fe.reduce_mesh(mesh, STEEL, itfs).cb
+    assert default.n_modes - default.n_corrections == 20

@@ -169,6 +169,17 @@ def test_modal_body_from_a_model_file(tmp_path):
     bad.write_text(path.read_text().replace("col/body.yaml", "nowhere/body.yaml"))
     with pytest.raises(machdyn.ModelError, match=r"bad.yaml:4: bodies.col.bundle"):
         machdyn.load(bad)
+    # the inertia corrections belong to a mesh that machdyn reduces, not to a bundle
+    bad.write_text(path.read_text().replace("bundle: col/body.yaml",
+                                            "bundle: col/body.yaml, corrections: none"))
+    with pytest.raises(machdyn.ModelError,
+                       match=r"bad.yaml:4: bodies.col.corrections: 'corrections' belongs to a "
+                             "mesh"):
+        machdyn.load(bad)
+    bad.write_text(path.read_text().replace("bundle: col/body.yaml",
+                                            "bundle: col/body.yaml, corrections: some"))
+    with pytest.raises(machdyn.ModelError, match=r"bad.yaml:4: bodies.col.corrections"):
+        machdyn.load(bad)
 
 
 def test_column_example_over_its_height(column):

@@ -119,50 +119,18 @@ def reduce_interior(k, m, nb: int, n_modes: int):
     static response ``K_ii^-1 (M_ii Psi + M_ib)`` to the inertia load of every interface
     motion (the next term of the exact dynamic condensation, in which the truncated modes
     would otherwise miss the interior's mass moving with the interface), orthogonalised
-    into Ritz vectors of the fixed-interface problem (dependent directions dropped)."""
-    import scipy.linalg as la
-    import scipy.sparse as sp
-    import scipy.sparse.linalg as spla
+    into Ritz vectors of the fixed-interface problem (dependent directions dropped): the
+    solid bodies' reduction, :func:`machdyn.fe.craig_bampton.craig_bampton` with
+    ``inertia=True``."""
+    from .fe.craig_bampton import craig_bampton
 
-    k, m = sp.csr_matrix(k), sp.csr_matrix(m)
-    k_bb, k_ib = k[:nb, :nb].toarray(), k[nb:, :nb].toarray()
-    m_bb, m_ib = m[:nb, :nb].toarray(), m[nb:, :nb].toarray()
-    k_ii, m_ii = k[nb:, nb:].tocsc(), m[nb:, nb:].tocsr()
-    lu = spla.splu(k_ii)
-    psi = -lu.solve(k_ib)
-    if not np.all(np.isfinite(psi)):
-        raise ModelError("substructure: the set is not held when its interface is fixed")
-    n_i = k_ii.shape[0]
-    cols = [lu.solve(m_ii @ psi + m_ib)]
-    if n_modes:
-        op = spla.LinearOperator((n_i, n_i), matvec=lu.solve, dtype=float)
-        lam, phi = spla.eigsh(k_ii, k=min(n_modes, n_i - 2), M=m_ii, sigma=0.0, OPinv=op,
-                              which="LM", v0=np.ones(n_i))
-        cols.insert(0, phi[:, np.argsort(lam)])
-    v = np.hstack(cols)
-    # Ritz vectors of the fixed-interface problem in span(v), each column first scaled to
-    # unit mass (so that dependence, not size, decides what is dropped)
-    norms = np.sqrt(np.einsum("ij,ij->j", v, m_ii @ v))
-    v = v[:, norms > 0] / norms[norms > 0]
-    gram = v.T @ (m_ii @ v)
-    w, u = np.linalg.eigh(0.5 * (gram + gram.T))
-    keep = w > 1e-12 * w.max()
-    v = v @ (u[:, keep] / np.sqrt(w[keep]))
-    kv = v.T @ (k_ii @ v)
-    lam, y = la.eigh(0.5 * (kv + kv.T))
-    v = v @ y                                     # M_ii-orthonormal, K_ii-diagonal
-    m_ii_psi = m_ii @ psi
-    kr_bb = k_bb + k_ib.T @ psi
-    mr_bb = m_bb + psi.T @ m_ib + m_ib.T @ psi + psi.T @ m_ii_psi
-    mr_bn = (m_ib.T + m_ii_psi.T) @ v
-    ng = v.shape[1]
-    kr = np.zeros((nb + ng, nb + ng))
-    mr = np.zeros_like(kr)
-    kr[:nb, :nb], kr[nb:, nb:] = kr_bb, np.diag(lam)
-    mr[:nb, :nb], mr[:nb, nb:], mr[nb:, :nb] = mr_bb, mr_bn, mr_bn.T
-    mr[nb:, nb:] = np.eye(ng)
-    top = float(np.sqrt(max(lam.max(), 0.0)) / (2 * np.pi)) if ng else 0.0
-    return 0.5 * (kr + kr.T), 0.5 * (mr + mr.T), ng, top
+    try:
+        cb = craig_bampton(k, m, nb, n_modes=n_modes, inertia=True)
+    except ModelError as exc:
+        raise ModelError(f"substructure: the set is not held when its interface is fixed "
+                         f"({exc.message})") from None
+    top = float(cb.frequency_hz.max()) if cb.n_modes else 0.0
+    return cb.K, cb.M, cb.n_modes, top
 
 
 def _check_group(model: Model, bodies, name: str) -> set[str]:

@@ -1,5 +1,7 @@
 # A vertical axis on a cast column: the column is a solid finite-element model (a hollow
-# tube meshed by gmsh at first use and reduced by Craig-Bampton, both cached), the slide
+# tube meshed by gmsh at first use and reduced by Craig-Bampton with inertia corrections,
+# 40 fixed-interface modes: its lowest twelve coupled frequencies lie within 1e-6 of the
+# unreduced solid's, tests/test_column_full.py; both cached), the slide
 # a rigid body on two guide rails on the column's front face, and a ram with the tool
 # point on the slide. `machdyn sweep` over Z shows how the frequencies change with the
 # slide's height (docs/modal-bodies.md).
@@ -27,7 +29,7 @@ bodies:
     mesh: {generate: column, width: 0.6, depth: 0.6, height: 2.0, wall: 0.04,
            element_size: 0.08, order: 2, ribs: [0.7, 1.4]}
     material: cast_iron
-    modes: 20
+    modes: 40
     interfaces:
       base: {at: [0, 0, 0], radius: 1.0, on: base, kind: rigid}
       top: {at: [0, -0.3, 1.95], radius: 0.08, on: y0}

@@ -19,8 +19,10 @@
 # Values the paper leaves open (chosen here, each discussed in the docs):
 # - tower: welded steel box (S355: 210 GPa, nu 0.3, 7850 kg/m^3), 0.45 m (X) x 0.40 m (Y)
 #   x 2.9 m, walls 20 mm, diaphragms every 0.5 m; clamped rigidly on the adapter plate.
-#   Meshed by gmsh (10-node tetrahedra of 80 mm), Craig-Bampton with 20 fixed-interface
-#   modes, cached. Interface nodes on both rails and on the Z motor's magnet track (y = 0)
+#   Meshed by gmsh (10-node tetrahedra of 80 mm), plain Craig-Bampton with 20
+#   fixed-interface modes as the paper reduces it (`corrections: none`; machdyn's default
+#   inertia corrections would add 186 DOF and bring its frequencies closer to the
+#   unreduced solid's, docs/modal-bodies.md), cached. Interface nodes on both rails and on the Z motor's magnet track (y = 0)
 #   at the paper's six heights plus four more that close its gaps of 0.56 and 0.96 m
 #   (spacing <= 0.40 m, the Z carriage spacing); 31 interfaces, 206 DOF (paper: 221 DOF).
 # - adapter plate: rigid steel plate 0.8 x 0.7 x 0.08 m (352 kg) on four roller carriages
@@ -81,6 +83,7 @@ bodies:
            ribs: [0.5, 1.0, 1.5, 2.0, 2.5]}
     material: steel
     modes: 20
+    corrections: none
     interfaces:
       base: {at: [-0.16, 0.0, 0.0], radius: 1.0, on: base, kind: rigid}
       r1: {at: [0.065, 0.11883, 0.05889], radius: 0.05, on: x1}   # paper node 91474

@@ -21,6 +21,21 @@ Only ``n_i x (n_b + n)`` dense blocks are formed, never an ``n x n`` one. The re
 frequencies approach the full model's from above as modes are added (the Ritz subspaces are
 nested), and the subspace holds every static response to boundary motion, so rigid motions
 of the boundary are exact.
+
+**Inertia corrections** (``inertia=True``). The constraint modes are static shapes; when the
+interface accelerates, the interior's own mass loads it with ``-(M_ii Psi + M_ib) a_b``, and
+the truncated modes carry that load's static response only in part. Adding the static
+response ``K_ii^-1 (M_ii Psi + M_ib)`` of every interface motion to the interior basis
+makes the interior motion exact to first order in ``w^2``: the exact dynamic condensation
+``x_i = (K_ii - w^2 M_ii)^-1 (w^2 M_ib - K_ib) x_b`` expands as
+``Psi x_b + w^2 K_ii^-1 (M_ii Psi + M_ib) x_b + O(w^4)``. The interior
+vectors ``[Phi, corrections]`` are turned into Ritz vectors of the fixed-interface problem
+(``M_ii``-orthonormal, ``K_ii``-diagonal; dependent directions dropped), so the reduced
+matrices keep the form above with ``Lambda`` the Ritz values: ``K_r`` stays block diagonal
+because ``K_bi + Psi^T K_ii = 0``. The subspaces stay nested in ``n``, so frequencies still
+approach the full model's from above. On the column example (16 interface points, 96
+corrections) the lowest twelve coupled frequencies move from within 1.2e-2 of the unreduced
+solid to within 1.1e-5 with 20 modes (docs/validation.md, tests/test_column_full.py).
 """
 
 from __future__ import annotations
@@ -55,6 +70,10 @@ class CraigBampton:
     psi, phi : arrays or None
         Constraint modes (n_i, n_boundary) and normal modes (n_i, n_modes) of the interior
         (kept only on request, for recovering the solid's motion).
+    n_corrections : int
+        How many of the generalised coordinates came from inertia corrections (0 without
+        them); with them ``frequency_hz`` and ``phi`` are the Ritz values and vectors of
+        the fixed-interface problem in the span of the modes and the corrections.
     """
 
     K: np.ndarray
@@ -63,6 +82,7 @@ class CraigBampton:
     frequency_hz: np.ndarray
     psi: np.ndarray | None = None
     phi: np.ndarray | None = None
+    n_corrections: int = 0
 
     @property
     def n_modes(self) -> int:
@@ -118,10 +138,11 @@ def _normal_modes(k_ii, m_ii, lu, n_modes, fmax):
 
 def craig_bampton(k: sp.spmatrix, m: sp.spmatrix, n_boundary: int, n_modes: int | None = None,
                   fmax: float | None = None, steps: Steps | None = None,
-                  keep_shapes: bool = False) -> CraigBampton:
+                  keep_shapes: bool = False, inertia: bool = False) -> CraigBampton:
     """Reduce ``k``, ``m`` (sparse, symmetric, boundary DOF first) to ``n_boundary`` DOF
     plus ``n_modes`` fixed-interface modes, or all modes up to ``fmax`` Hz (at most
-    ``n_modes`` if both are given; default 20 modes). ``steps`` reports progress."""
+    ``n_modes`` if both are given; default 20 modes), with ``inertia``: plus the interior's
+    inertia corrections (module notes). ``steps`` reports progress."""
     steps = steps or Steps()
     if n_modes is not None and int(n_modes) < 0:
         raise ModelError(f"n_modes must be >= 0, got {n_modes}")
@@ -142,6 +163,12 @@ def craig_bampton(k: sp.spmatrix, m: sp.spmatrix, n_boundary: int, n_modes: int 
                          "(the constraint modes are not finite)")
     steps.step("fixed-interface modes")
     lam, phi = _normal_modes(k_ii, m_ii, lu, n_modes, fmax)
+    n_corr = 0
+    if inertia and nb:
+        steps.step("inertia corrections")
+        n_modes_kept = lam.size
+        lam, phi = _ritz(k_ii, m_ii, phi, lu.solve(m_ii @ psi + m_ib))
+        n_corr = lam.size - n_modes_kept
     del lu
 
     steps.step("reduced matrices")
@@ -161,4 +188,46 @@ def craig_bampton(k: sp.spmatrix, m: sp.spmatrix, n_boundary: int, n_modes: int 
     kr, mr = 0.5 * (kr + kr.T), 0.5 * (mr + mr.T)
     freq = np.sqrt(lam) / (2 * np.pi)
     return CraigBampton(kr, mr, nb, freq, psi if keep_shapes else None,
-                        phi if keep_shapes else None)
+                        phi if keep_shapes else None, n_corr)
+
+
+#: A correction is dependent on the modes and the other corrections where less than this
+#: fraction of its mass norm squared lies outside their span (a relative measure: each
+#: column is scaled to unit mass first). 1e-24 is a norm of 1e-12, near round-off: a
+#: correction that is mostly in the modes' span still carries what they miss, and dropping
+#: it would break the nesting of the subspaces in the number of modes (tests/test_fe.py).
+DEPENDENT = 1e-24
+
+
+def _ritz(k_ii, m_ii, phi: np.ndarray, extra: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Ritz values (ascending) and vectors (``M_ii``-orthonormal, ``K_ii``-diagonal) of the
+    fixed-interface problem in the span of the modes ``phi`` (``M_ii``-orthonormal) and the
+    columns of ``extra``.
+
+    Each extra column is scaled to unit mass, cleared of the modes twice (classical
+    Gram–Schmidt with reorthogonalisation) and the rest orthonormalised in the mass inner
+    product, dropping the directions that are dependent on the others (``DEPENDENT``);
+    the projected pencil is then solved with its Gram matrix, which is the identity to
+    round-off."""
+    def clear(c):
+        for _ in range(2):
+            c = c - phi @ (phi.T @ (m_ii @ c))
+        return c
+
+    def orthonormal(c):
+        g = c.T @ (m_ii @ c)
+        w, u = np.linalg.eigh(0.5 * (g + g.T))
+        keep = w > DEPENDENT
+        return c @ (u[:, keep] / np.sqrt(w[keep]))
+
+    norms = np.sqrt(np.einsum("ij,ij->j", extra, m_ii @ extra))
+    c = extra[:, norms > 0] / norms[norms > 0]
+    c = orthonormal(clear(c))
+    c = orthonormal(clear(c))               # once more: the first pass amplified round-off
+    v = np.hstack([phi, c])
+    kv, mv = v.T @ (k_ii @ v), v.T @ (m_ii @ v)
+    lam, y = scipy.linalg.eigh(0.5 * (kv + kv.T), 0.5 * (mv + mv.T))
+    if np.any(lam <= 0):
+        raise ModelError("a fixed-interface Ritz value is not positive: the solid is not held "
+                         "when its interface points are fixed")
+    return lam, v @ y

@@ -2,7 +2,9 @@
 interface points, reduce by Craig–Bampton, and cache the result on disk.
 
 The reduced body's DOF are the six DOF ``ux uy uz rx ry rz`` of each interface point in the
-order given (global frame, home pose), then the fixed-interface modal coordinates. Its mass,
+order given (global frame, home pose), then the generalised coordinates of the interior: the
+fixed-interface modes and, by default, the interior's inertia corrections
+(:func:`~machdyn.fe.craig_bampton.craig_bampton`, ``inertia=True``). Its mass,
 centre of mass and inertia are those of the solid, from the consistent mass matrix; its
 surface is the mesh's boundary split into triangles.
 """
@@ -72,7 +74,8 @@ def _check_inputs(interfaces, node_sets) -> tuple[tuple, dict]:
 def reduce_mesh(mesh: SolidMesh, material, interfaces: Sequence[Interface],
                 n_modes: int | None = None, fmax: float | None = None,
                 node_sets: Mapping[str, Sequence[str]] | None = None,
-                keep_shapes: bool = False, steps: Steps | None = None) -> Reduction:
+                keep_shapes: bool = False, steps: Steps | None = None,
+                inertia: bool = True) -> Reduction:
     """Reduce ``mesh`` (no cache): see :func:`reduce_solid`."""
     interfaces, sets = _check_inputs(interfaces, node_sets)
     material = as_material(material)
@@ -85,7 +88,7 @@ def reduce_mesh(mesh: SolidMesh, material, interfaces: Sequence[Interface],
     tt = t.T.tocsr()
     kc, mc = (tt @ k @ t).tocsr(), (tt @ m @ t).tocsr()
     cb = craig_bampton(kc, mc, coupled.n_boundary, n_modes=n_modes, fmax=fmax, steps=steps,
-                       keep_shapes=keep_shapes)
+                       keep_shapes=keep_shapes, inertia=inertia)
     rigid = rigid_properties(mesh.points, m)
     points = np.array([itf.point for itf in interfaces])
     body = ReducedBody(
@@ -93,13 +96,14 @@ def reduce_mesh(mesh: SolidMesh, material, interfaces: Sequence[Interface],
         n_modes=cb.n_modes, K=cb.K, M=cb.M, mass=rigid.mass, centre=rigid.centre,
         inertia=rigid.inertia, node_sets=sets, surface=mesh.surface(),
         source=f"{mesh.source} (Craig-Bampton: {len(interfaces)} interface points, "
-               f"{cb.n_modes} fixed-interface modes)")
+               f"{cb.n_modes - cb.n_corrections} fixed-interface modes"
+               + (f", {cb.n_corrections} inertia corrections)" if cb.n_corrections else ")"))
     check_reduced(body, where=mesh.source)
     return Reduction(body, cb, coupled, mesh)
 
 
-def cache_inputs(mesh_digest: str, material: Material, interfaces, node_sets, n_modes, fmax
-                 ) -> dict:
+def cache_inputs(mesh_digest: str, material: Material, interfaces, node_sets, n_modes, fmax,
+                 inertia: bool = True) -> dict:
     """Everything a reduced body depends on, as plain data (hashed into the cache key)."""
     return {
         "reduction": _cache.REDUCTION_VERSION, "mesh": mesh_digest,
@@ -110,6 +114,7 @@ def cache_inputs(mesh_digest: str, material: Material, interfaces, node_sets, n_
         "node_sets": {k: list(v) for k, v in node_sets.items()},
         "n_modes": None if n_modes is None else int(n_modes),
         "fmax": None if fmax is None else float(fmax),
+        "inertia": bool(inertia),
     }
 
 
@@ -118,18 +123,22 @@ def reduce_solid(mesh: SolidMesh | str | Path, material,
                  fmax: float | None = None,
                  node_sets: Mapping[str, Sequence[str]] | None = None,
                  cache: str | Path | bool | None = None,
-                 progress: bool | None = None) -> ReducedBody:
+                 progress: bool | None = None, inertia: bool = True) -> ReducedBody:
     """A :class:`~machdyn.reduced.ReducedBody` of the solid ``mesh`` (a :class:`SolidMesh`
     or a mesh file) of ``material`` (a :class:`Material`, or see :func:`as_material`), with
     six DOF at each of ``interfaces`` and ``n_modes`` fixed-interface modes (default 20), or
-    every mode up to ``fmax`` Hz (at most ``n_modes`` if both are given).
+    every mode up to ``fmax`` Hz (at most ``n_modes`` if both are given), and with
+    ``inertia`` (default) the interior's static response to the inertia load of every
+    interface motion, six a point (:func:`~machdyn.fe.craig_bampton.craig_bampton`): on the
+    column example it takes the coupled frequencies from within 1.2e-2 of the unreduced
+    solid to within 1.1e-5 (tests/test_column_full.py).
 
     ``node_sets`` names groups of interface points, in order (``{"rail_left": ["c1", "c2",
     "c3"]}``); they become the body's node sets. ``cache``: a folder, False for none, or
     None/True for the default folder (:mod:`machdyn.fe.cache`); a cached body with the same
     inputs (the mesh file's bytes or the mesh's arrays, material, interfaces, node sets,
-    modes, code version) is loaded instead of reduced. ``progress``: draw a progress bar
-    on stderr (default: when stderr is a terminal).
+    modes, corrections, code version) is loaded instead of reduced. ``progress``: draw a
+    progress bar on stderr (default: when stderr is a terminal).
     """
     interfaces, sets = _check_inputs(interfaces, node_sets)
     material = as_material(material)
@@ -144,17 +153,18 @@ def reduce_solid(mesh: SolidMesh | str | Path, material,
             if not path.is_file():
                 raise ModelError(f"{path}: no such mesh file")
             mesh_key = _cache.file_digest(path)
-        inputs = cache_inputs(mesh_key, material, interfaces, sets, n_modes, fmax)
+        inputs = cache_inputs(mesh_key, material, interfaces, sets, n_modes, fmax, inertia)
         key = _cache.digest(inputs)
         body = _cache.load(folder, key)
         if body is not None:
             return body
-    with _steps(8, "reducing", show=progress) as st:
+    with _steps(9 if inertia else 8, "reducing", show=progress) as st:
         st.step("read mesh")
         solid = mesh if isinstance(mesh, SolidMesh) else read_mesh(mesh)
         body = reduce_mesh(solid, material, interfaces, n_modes=n_modes, fmax=fmax,
                            node_sets={k: [interfaces[i].name for i in v]
-                                      for k, v in sets.items()}, steps=st).body
+                                      for k, v in sets.items()}, steps=st,
+                           inertia=inertia).body
         st.step("store")
         if folder is not None:
             _cache.store(folder, key, body, inputs)

@@ -655,6 +655,9 @@ def _modal(spec, materials: dict, source: str, path: tuple):
             if getattr(spec, f):
                 raise ModelError(f"{f!r} belongs to a mesh; a bundle carries its own",
                                  path + (f,))
+        if "corrections" in spec.model_fields_set:
+            raise ModelError("'corrections' belongs to a mesh: a bundle is reduced already",
+                             path + ("corrections",))
         return _reduced(spec.bundle, source, path + ("bundle",))
     from .. import fe
 
@@ -679,7 +682,7 @@ def _modal(spec, materials: dict, source: str, path: tuple):
             mesh_path = Path(spec.mesh.file)
             mesh_path = mesh_path if mesh_path.is_absolute() else base / mesh_path
             return fe.reduce_solid(mesh_path, material, interfaces, n_modes=spec.modes,
-                                   node_sets=sets)
+                                   node_sets=sets, inertia=spec.corrections == "inertia")
         return _generated(spec, material, interfaces, sets)
     except ModelError as exc:
         raise ModelError(exc.message, path + ("mesh",)) from None
@@ -696,7 +699,8 @@ def _generated(spec, material, interfaces, sets):
     params["ribs"] = list(params["ribs"])
     params["origin"] = list(params["origin"])
     mesh_key = cache.digest({"generate": spec.mesh.generate, "params": params})
-    inputs = cache_inputs(mesh_key, material, interfaces, sets, spec.modes, None)
+    inertia = spec.corrections == "inertia"
+    inputs = cache_inputs(mesh_key, material, interfaces, sets, spec.modes, None, inertia)
     folder = cache.cache_folder(None)
     key = cache.digest(inputs) if folder is not None else None
     if folder is not None:
@@ -705,7 +709,7 @@ def _generated(spec, material, interfaces, sets):
             return hit
     mesh = fe.column_mesh(**params)
     body = fe.reduce_mesh(mesh, material, interfaces, n_modes=spec.modes,
-                          node_sets=sets).body
+                          node_sets=sets, inertia=inertia).body
     if folder is not None:
         cache.store(folder, key, body, inputs)
     return body

@@ -268,6 +268,10 @@ class ModalSpec(Strict):
     material: str | None = Field(None, description="the solid's material (with mesh)")
     modes: Annotated[int, Field(ge=0, le=500)] = Field(
         20, description="fixed-interface modes kept (with mesh)")
+    corrections: Literal["inertia", "none"] = Field(
+        "inertia", description="with mesh: add the interior's static response to each "
+                               "interface motion's inertia load (six vectors a point), or "
+                               "plain Craig-Bampton")
     interfaces: dict[str, InterfaceSpec] = Field({}, max_length=1000)
     node_sets: dict[str, list[str]] = Field(
         {}, description="named, ordered groups of interfaces (rails)")
