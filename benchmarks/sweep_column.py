@@ -33,7 +33,8 @@ def main() -> None:
     body = column.body("column").reduced
     print(f"column example: mesh and Craig-Bampton reduction {first:.1f} s at first use, "
           f"{cached:.2f} s from the cache; {body.n_dof} reduced DOF "
-          f"({len(body.nodes)} interface points, {body.n_modes} modes)")
+          f"({len(body.nodes)} interface points, {body.n_modes} generalised coordinates: "
+          f"fixed-interface modes and inertia corrections)")
     gantry = machdyn.load(machdyn.example_path())
     cases = (("column", column, grid({"Z": np.linspace(-0.55, 0.55, 41)})),
              ("gantry", gantry, grid({"X": np.linspace(-0.4, 0.4, 41)})))

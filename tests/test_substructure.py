@@ -129,3 +129,39 @@ def test_condensed_body_carries_the_mass_of_its_beams(grid_models):
     np.testing.assert_allclose(body.centre, masses @ mids / masses.sum(), atol=1e-9)
     with pytest.raises(ModelError, match="n_modes must be >= 0"):
         substructure(model, rest, n_modes=-1)
+
+
+def test_model_file_section_condenses_at_load(tmp_path):
+    """``substructure:`` in the model file condenses its bodies when the file is loaded:
+    the same frequencies as the full model (1e-6) and as the Python call (1e-12); the
+    condensed body takes the section's name. A pattern that names no body, a body that an
+    axis moves and a negative mode count are errors at the section's line."""
+    from machdyn.model.loader import ModelFileError
+
+    text = machdyn.example_path("cantilever").read_text()
+    path = tmp_path / "condensed.yaml"
+    path.write_text(text + "\nsubstructure: {bodies: ['be*'], modes: 8, name: frame}\n")
+    line = len(text.splitlines()) + 2
+    model = machdyn.load(path)
+    assert [b.name for b in model.bodies] == ["frame"]
+    assert model.points[0].body == "frame"
+    full = machdyn.load(machdyn.example_path("cantilever"))
+    f = machdyn.modes_at(model, n=6).frequency_hz
+    np.testing.assert_allclose(f, machdyn.modes_at(full, n=6).frequency_hz, rtol=1e-6)
+    by_call = substructure(full, ["beam"], n_modes=8, name="frame").model
+    np.testing.assert_allclose(f, machdyn.modes_at(by_call, n=6).frequency_hz, rtol=1e-12)
+
+    path.write_text(text + "\nsubstructure: {bodies: [column]}\n")
+    with pytest.raises(ModelFileError, match=rf"condensed.yaml:{line}: substructure.bodies: "
+                                             r"'column' names no body; the model's bodies "
+                                             r"are beam"):
+        machdyn.load(path)
+    path.write_text(text + "\nsubstructure: {bodies: [beam], modes: -1}\n")
+    with pytest.raises(ModelFileError, match=rf"condensed.yaml:{line}: substructure.modes"):
+        machdyn.load(path)
+    moved = text.replace("points:", "axes:\n  X: {direction: [1, 0, 0], min: -0.1, max: 0.1, "
+                                    "moves: [beam]}\n\npoints:")
+    path.write_text(moved + "\nsubstructure: {bodies: [beam]}\n")
+    with pytest.raises(ModelFileError, match=r"substructure.bodies: an axis moves body "
+                                             r"'beam'"):
+        machdyn.load(path)

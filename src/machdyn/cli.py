@@ -1518,20 +1518,15 @@ def condensed(model, args):
     condensed goes to stderr."""
     if not getattr(args, "substructure", None):
         return model
-    import fnmatch
-
-    from .substructure import substructure
+    from .errors import ModelError
+    from .substructure import select, substructure
 
     if args.substructure_modes < 0:
         raise UsageError(f"--substructure-modes must be >= 0, got {args.substructure_modes}")
-    names = [b.name for b in model.bodies if b.name != "ground"]
-    chosen = []
-    for pattern in (t.strip() for t in args.substructure.split(",")):
-        hits = [n for n in names if fnmatch.fnmatchcase(n, pattern)]
-        if not pattern or not hits:
-            raise UsageError(f"--substructure: {pattern!r} names no body; the model's bodies "
-                             f"are {', '.join(names)}")
-        chosen += [h for h in hits if h not in chosen]
+    try:
+        chosen = select(model, [t.strip() for t in args.substructure.split(",")])
+    except ModelError as exc:
+        raise UsageError(f"--substructure: {exc.message}") from None
     sub = substructure(model, chosen, n_modes=args.substructure_modes)
     warn(f"substructure: {len(chosen)} bodies ({sub.n_dof_full} DOF) condensed into one "
          f"modal body: {len(sub.interface_nodes)} interface nodes, {sub.n_modes} generalised "

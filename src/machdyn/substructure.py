@@ -133,6 +133,22 @@ def reduce_interior(k, m, nb: int, n_modes: int):
     return cb.K, cb.M, cb.n_modes, top
 
 
+def select(model: Model, patterns) -> list[str]:
+    """The bodies that ``patterns`` (names or shell patterns such as ``bed_*``) name, in the
+    model's order; ModelError for a pattern that names no body."""
+    import fnmatch
+
+    names = [b.name for b in model.bodies if b.name != GROUND]
+    chosen: list[str] = []
+    for pattern in patterns:
+        hits = [n for n in names if fnmatch.fnmatchcase(n, pattern)]
+        if not pattern or not hits:
+            raise ModelError(f"{pattern!r} names no body; the model's bodies are "
+                             f"{', '.join(names)}")
+        chosen += [h for h in hits if h not in chosen]
+    return chosen
+
+
 def _check_group(model: Model, bodies, name: str) -> set[str]:
     from .structure import axis_chain
 

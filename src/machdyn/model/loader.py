@@ -543,8 +543,24 @@ def build(spec: s.ModelSpec, source: str = "<python>", lines: dict | None = None
             joints.append(BallScrewJoint(j.name, j.screw_body, j.nut_body, j.direction, j.nut,
                                          j.bearing, screw_law(j, ("joints", len(joints)))))
     points = tuple(Point(n, p.body, p.at) for n, p in spec.points.items())
-    return Model(tuple(bodies), tuple(joints), axes, points, spec.gravity, spec.name, source,
-                 dict(lines or {}), _damping(spec.damping), _drives(spec.drives))
+    model = Model(tuple(bodies), tuple(joints), axes, points, spec.gravity, spec.name, source,
+                  dict(lines or {}), _damping(spec.damping), _drives(spec.drives))
+    return model if spec.substructure is None else _condensed(model, spec.substructure)
+
+
+def _condensed(model: Model, spec: s.SubstructureSpec) -> Model:
+    """``model`` with the section ``substructure``'s bodies condensed into one modal body."""
+    from ..substructure import select, substructure
+
+    where = ("substructure", "bodies")
+    try:
+        chosen = select(model, spec.bodies)
+    except ModelError as exc:
+        raise ModelError(exc.message, where) from None
+    try:
+        return substructure(model, chosen, n_modes=spec.modes, name=spec.name).model
+    except ModelError as exc:
+        raise ModelError(exc.message.removeprefix("substructure: "), where) from None
 
 
 def _drives(specs: dict) -> tuple:

@@ -535,6 +535,18 @@ class FeedDriveSpec(Strict):
     lead: Positive | None = Field(None, description="m per revolution; none: the shaft's")
 
 
+class SubstructureSpec(Strict):
+    """Bodies that no axis moves, condensed once into one modal body at load
+    (:func:`machdyn.substructure.substructure`)."""
+
+    bodies: list[Annotated[str, Field(min_length=1)]] = Field(
+        min_length=1, description="names or shell patterns (bed_*) of the bodies")
+    modes: Annotated[int, Field(ge=0, le=500)] = Field(
+        20, description="fixed-interface modes kept besides the inertia corrections")
+    name: Annotated[str, Field(min_length=1)] = Field(
+        "substructure", description="the condensed body's name")
+
+
 class ModelSpec(Strict):
     machdyn: Annotated[Literal[1], BeforeValidator(_whole)] = Field(
         description="file format version")
@@ -548,3 +560,4 @@ class ModelSpec(Strict):
     points: dict[str, PointSpec] = {}
     damping: DampingSpec | None = None
     drives: dict[str, FeedDriveSpec] = Field({}, max_length=1000)
+    substructure: SubstructureSpec | None = None
