@@ -66,9 +66,12 @@ def main(element_size: float = 0.045, n_modes: int = 30) -> None:
         print(f"  {name}: {dt:.2f} s")
     body = red.body
     print(f"reduction (assembly to reduced body, with check_reduced): {total:.2f} s; "
-          f"{body.n_dof} reduced DOF ({len(body.nodes)} points x 6 + {body.n_modes} modes)")
+          f"{body.n_dof} reduced DOF ({len(body.nodes)} points x 6 + "
+          f"{body.n_modes - red.cb.n_corrections} modes + {red.cb.n_corrections} inertia "
+          "corrections)")
     f = red.cb.frequency_hz
-    print(f"fixed-interface modes: {f[0]:.1f} ... {f[-1]:.1f} Hz; mass {body.mass:.2f} kg")
+    print(f"fixed-interface Ritz values: {f[0]:.1f} ... {f[-1]:.1f} Hz; "
+          f"mass {body.mass:.2f} kg")
     print(f"peak memory (resident): {peak_rss_gb():.2f} GB")
     with tempfile.TemporaryDirectory() as folder:
         fe.reduce_solid(mesh, fe.STEEL, itfs, n_modes=n_modes, node_sets=sets, cache=folder,
