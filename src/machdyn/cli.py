@@ -1528,10 +1528,12 @@ def condensed(model, args):
     except ModelError as exc:
         raise UsageError(f"--substructure: {exc.message}") from None
     sub = substructure(model, chosen, n_modes=args.substructure_modes)
-    warn(f"substructure: {len(chosen)} bodies ({sub.n_dof_full} DOF) condensed into one "
+    modes = (f"{args.substructure_modes} fixed-interface modes to "
+             f"{sub.highest_mode_hz:.0f} Hz and " if args.substructure_modes else "")
+    bodies = f"{len(chosen)} " + ("body" if len(chosen) == 1 else "bodies")
+    warn(f"substructure: {bodies} ({sub.n_dof_full} DOF) condensed into one "
          f"modal body: {len(sub.interface_nodes)} interface nodes, {sub.n_modes} generalised "
-         f"coordinates (fixed-interface modes to {sub.highest_mode_hz:.0f} Hz and the "
-         "interior's inertia corrections)")
+         f"coordinates ({modes}the interior's inertia corrections)")
     return sub.model
 
 

@@ -129,7 +129,10 @@ def reduce_interior(k, m, nb: int, n_modes: int):
     except ModelError as exc:
         raise ModelError(f"substructure: the set is not held when its interface is fixed "
                          f"({exc.message})") from None
-    top = float(cb.frequency_hz.max()) if cb.n_modes else 0.0
+    # the lowest Ritz values are the kept modes' own (their span holds them exactly); the
+    # corrections' come after them
+    kept = cb.n_modes - cb.n_corrections
+    top = float(cb.frequency_hz[kept - 1]) if kept else 0.0
     return cb.K, cb.M, cb.n_modes, top
 
 

@@ -225,6 +225,8 @@ def _ritz(k_ii, m_ii, phi: np.ndarray, extra: np.ndarray) -> tuple[np.ndarray, n
     c = orthonormal(clear(c))
     c = orthonormal(clear(c))               # once more: the first pass amplified round-off
     v = np.hstack([phi, c])
+    if not v.shape[1]:
+        return np.zeros(0), v
     kv, mv = v.T @ (k_ii @ v), v.T @ (m_ii @ v)
     lam, y = scipy.linalg.eigh(0.5 * (kv + kv.T), 0.5 * (mv + mv.T))
     if np.any(lam <= 0):
