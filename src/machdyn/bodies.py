@@ -86,7 +86,7 @@ class RigidPart(_Numbered):
                slot: int | None = None):
         return self.dofs, offset_transform(point - (self.centre + offset))
 
-    def interior_at(self, frames: dict):
+    def interior_at(self, positions=None, memo=None):
         """No pose-dependent parts: ``({}, empty triplets)``."""
         return {}, _NO_TRIPLETS
 
@@ -197,10 +197,11 @@ class BeamPart(_Numbered):
     def element_of(self, s: float) -> int:
         return min(int(s / self.element_length), self.n_elements - 1)
 
-    def interior_blocks(self, positions: np.ndarray) -> dict[int, tuple]:
+    def interior_blocks(self, positions: np.ndarray, memo=None) -> dict[int, tuple]:
         """Bubble blocks at slot ``positions`` (m along the axis, one per slot), by element:
         ``{e: (slot indices, InteriorBlocks)}``. Elements with fixed slots only are taken
-        from the blocks computed once."""
+        from the blocks computed once; the others from ``memo`` (an LRU keyed by the beam,
+        the element and its slots' positions, bit for bit) when given and known there."""
         by_element: dict[int, list[int]] = {}
         for k, s in enumerate(positions):
             by_element.setdefault(self.element_of(s), []).append(k)
@@ -211,23 +212,38 @@ class BeamPart(_Numbered):
             if hit is not None and hit[0] == ks:
                 out[e] = hit
                 continue
-            local = np.asarray([positions[k] for k in ks]) - e * self.element_length
-            out[e] = (ks, interior_blocks(self.section, self.element_length, local,
-                                          self._coefficients))
+            at = np.asarray([positions[k] for k in ks])
+            key = (self.name, e, ks, at.tobytes())
+            if memo is not None:
+                hit = memo.get(key)
+                if hit is not None:
+                    out[e] = hit
+                    continue
+            blk = interior_blocks(self.section, self.element_length,
+                                  at - e * self.element_length, self._coefficients)
+            out[e] = (ks, blk)
+            if memo is not None:
+                for a in (blk.field, blk.K_bb, blk.M_eb, blk.M_bb):
+                    a.flags.writeable = False
+                memo.put(key, out[e])
         return out
 
-    def interior_at(self, frames: dict):
-        """The bubble blocks of the slots at the body frames ``frames`` of a pose
-        (:mod:`machdyn.kinematics`), by element, and their triplets ``(rows, cols, k, m)``
-        to add to K and M."""
+    def slot_positions(self, relative) -> np.ndarray:
+        """Positions (m along the axis, within the beam) of the slots, from
+        ``relative(mover)``: the :class:`~machdyn.kinematics.Frame` of each slot's mover in
+        the beam's home axes at a pose (unused for the beam's own slots)."""
+        ex = self.frame[0]
+        pos = np.array([s.s0 if s.mover == self.name else
+                        float((relative(s.mover).apply(s.at) - self.nodes[0]) @ ex)
+                        for s in self.slots])
+        return np.clip(pos, 0.0, self.length)
+
+    def interior_at(self, positions: np.ndarray, memo=None):
+        """The bubble blocks of the slots at ``positions`` (see :meth:`slot_positions`), by
+        element, and their triplets ``(rows, cols, k, m)`` to add to K and M."""
         if not self.slots:
             return {}, _NO_TRIPLETS
-        ex = self.frame[0]
-        own = frames[self.name]
-        pos = np.array([s.s0 if s.mover == self.name else
-                        float((own.home(frames[s.mover].apply(s.at)) - self.nodes[0]) @ ex)
-                        for s in self.slots])
-        per_element = self.interior_blocks(np.clip(pos, 0.0, self.length))
+        per_element = self.interior_blocks(positions, memo)
         rows, cols, kv, mv = [], [], [], []
         for e, (ks, blk) in per_element.items():
             sd = np.concatenate([self.slots[k].dofs for k in ks])
@@ -325,7 +341,7 @@ class ModalPart(_Numbered):
     def rigid_basis(self) -> np.ndarray:
         return self.reduced.rigid_basis()
 
-    def interior_at(self, frames: dict):
+    def interior_at(self, positions=None, memo=None):
         return {}, _NO_TRIPLETS
 
     def massless_rotation(self) -> bool:

@@ -20,7 +20,7 @@ import numpy as np
 
 from .errors import PoseError
 from .joints.linear import ScrewAt
-from .kinematics import Frame, body_frames, frame_along, rotate_dofs
+from .kinematics import HOME, Frame, axis_motion, body_frames, frame_along, rotate_dofs
 from .model.core import (
     GROUND,
     BallScrewJoint,
@@ -183,19 +183,89 @@ def screw_frame(direction) -> np.ndarray:
     return _frame(direction)
 
 
-def _interior(structure: Structure, frames: dict) -> tuple[dict, tuple]:
-    """Pose-dependent blocks of every body (the bubbles of beams) at this pose, and their
-    triplets ``(rows, cols, k, m)``."""
+class _Relative:
+    """The rigid transforms of bodies relative to each other at one pose, each computed
+    from the values of the axes that move one body and not the other only (composed from
+    the axis motions from their common carrier up), so that it is the same bit for bit at
+    every pose where those axis values are: ``rel(a, b)`` is ``(frame, key)``, the frame
+    of body ``b`` in the home axes of body ``a`` and the bytes of those axis values."""
+
+    def __init__(self, structure: Structure, pose: dict[str, float]):
+        self.structure = structure
+        self.pose = pose
+        self._done: dict = {}
+
+    def __call__(self, a: str, b: str) -> tuple[Frame, bytes]:
+        hit = self._done.get((a, b))
+        if hit is None:
+            up_a, up_b = _lineage(self.structure, a, b)
+            pose = self.pose
+            fa, fb = _compose(up_a, pose), _compose(up_b, pose)
+            if fa is None:
+                rel = HOME if fb is None else fb
+            elif fb is None:
+                rel = Frame(fa.R.T @ HOME.R, fa.R.T @ (HOME.t - fa.t))
+            else:
+                rel = Frame(fa.R.T @ fb.R, fa.R.T @ (fb.t - fa.t))
+            key = np.array([pose[x.name] for x in up_a + up_b], float).tobytes()
+            hit = self._done[(a, b)] = (rel, key)
+        return hit
+
+
+def _lineage(structure: Structure, a: str, b: str) -> tuple[tuple, tuple]:
+    """The axes (objects, each body's own first) that carry ``a`` and not ``b``, and ``b``
+    and not ``a``."""
+    cache = structure.memo.lineages
+    hit = cache.get((a, b))
+    if hit is None:
+        ca, cb = structure.chains.get(a, ()), structure.chains.get(b, ())
+        n = 0
+        while n < min(len(ca), len(cb)) and ca[len(ca) - 1 - n] == cb[len(cb) - 1 - n]:
+            n += 1
+        axes = {x.name: x for x in structure.model.axes}
+        hit = cache[(a, b)] = (tuple(axes[x] for x in ca[:len(ca) - n]),
+                               tuple(axes[x] for x in cb[:len(cb) - n]))
+    return hit
+
+
+def _compose(chain: tuple, pose: dict[str, float]) -> Frame | None:
+    """The transform of the axes ``chain`` (innermost first) composed, None for none."""
+    if not chain:
+        return None
+    f = axis_motion(chain[-1], pose[chain[-1].name])
+    for ax in reversed(chain[:-1]):
+        f = f.then(axis_motion(ax, pose[ax.name]))
+    return f
+
+
+def _interior(structure: Structure, rel: _Relative) -> tuple[dict, tuple, dict]:
+    """Pose-dependent blocks of every body (the bubbles of beams) at this pose, their
+    triplets ``(rows, cols, k, m)`` and, by beam, the key of the blocks each slot couples
+    through (its element's slots and their positions, bit for bit)."""
+    memo = structure.memo
     blocks: dict[str, dict] = {}
+    slot_keys: dict[str, dict] = {}
     parts = []
     for name, part in structure.parts.items():
         if part.slots:
-            blocks[name], trip = part.interior_at(frames)
+            pos = part.slot_positions(lambda mover, name=name: rel(name, mover)[0])
+            key = (name, pos.tobytes())
+            hit = memo.beams.get(key)
+            if hit is None:
+                per, trip = part.interior_at(pos, memo.blocks)
+                for a in trip:
+                    a.flags.writeable = False
+                keys = {k: (name, e, ks, pos[list(ks)].tobytes())
+                        for e, (ks, _) in per.items() for k in ks}
+                hit = memo.beams.put(key, (per, trip, keys))
+            blocks[name], trip, slot_keys[name] = hit
             parts.append(trip)
     if not parts:
         empty = np.zeros(0, dtype=int)
-        return blocks, (empty, empty, np.zeros(0), np.zeros(0))
-    return blocks, tuple(np.concatenate(x) for x in zip(*parts))
+        return blocks, (empty, empty, np.zeros(0), np.zeros(0)), slot_keys
+    if len(parts) == 1:
+        return blocks, parts[0], slot_keys
+    return blocks, tuple(np.concatenate(x) for x in zip(*parts)), slot_keys
 
 
 def attach(structure: Structure, body: str, point: np.ndarray, frame: Frame,
@@ -224,9 +294,14 @@ _ZERO.flags.writeable = False
 
 def relative(a: Attachment, b: Attachment, frame: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """DOF and (6, k) operator of the motion of ``b`` relative to ``a`` in ``frame``."""
-    dofs = np.concatenate([a.dofs, b.dofs])
-    g = np.hstack([-a.G, b.G])
-    if a.body == b.body:  # pragma: no cover - joints join two bodies; kept for safety
+    return _operator(a.dofs, a.G, b.dofs, b.G, frame, a.body == b.body)
+
+
+def _operator(da, ga, db, gb, frame: np.ndarray, same: bool) -> tuple[np.ndarray, np.ndarray]:
+    """DOF and (6, k) operator ``frame @ (G_b - G_a)`` (per half) of two attachments."""
+    dofs = np.concatenate([da, db])
+    g = np.hstack([-ga, gb])
+    if same:  # pragma: no cover - joints join two bodies; kept for safety
         uniq, inv = np.unique(dofs, return_inverse=True)
         gu = np.zeros((6, len(uniq)))
         np.add.at(gu.T, inv, g.T)
@@ -254,9 +329,9 @@ def turned(frame: np.ndarray, body: Frame) -> np.ndarray:
     return frame @ body.R.T if body.rotated else frame
 
 
-def interior_at(structure: Structure, frames: dict) -> dict:
-    """Bubble blocks of every beam at the body frames ``frames`` (see :func:`place`)."""
-    return _interior(structure, frames)[0]
+def interior_at(structure: Structure, pose: dict[str, float]) -> dict:
+    """Bubble blocks of every beam at the complete ``pose`` (see :func:`place`)."""
+    return _interior(structure, _Relative(structure, pose))[0]
 
 
 def joint_frames(model: Model) -> dict[str, np.ndarray]:
@@ -273,36 +348,95 @@ def joint_frames(model: Model) -> dict[str, np.ndarray]:
     return out
 
 
-def _joint_points(j, frames: dict, joint_frames: dict):
-    """``(key, body_a, point_a, body_b, point_b, frame, what)`` of each joint element at
-    the body frames ``frames`` (points and joint frame in the machine frame)."""
-    if isinstance(j, SpringJoint):
-        p = frames[j.body_b].apply(j.at)
-        yield (("joint", j.name, ""), j.body_a, p, j.body_b, p,
-               turned(joint_frames[j.name], frames[j.body_a]), f"joint {j.name!r}")
-    elif isinstance(j, LinearGuide):
-        fr = turned(joint_frames[j.name], frames[j.rail_body])
-        for c in j.carriages:
-            p = frames[j.carriage_body].apply(c.at)
-            yield (("joint", j.name, c.name), j.rail_body, p, j.carriage_body, p, fr,
-                   f"carriage {c.name!r} of guide {j.name!r}")
-    elif isinstance(j, BallScrewJoint):
-        pn = frames[j.nut_body].apply(j.nut)
-        pb = frames[j.screw_body].apply(j.bearing)
-        yield (("joint", j.name, ""), j.screw_body, pb, j.nut_body, pn,
-               turned(joint_frames[j.name], frames[j.screw_body]), f"ball screw {j.name!r}")
+@dataclass(frozen=True, eq=False)
+class _Element:
+    """One joint element: side a on ``body_a`` (the rail's, the screw's, the joint's first
+    body: the joint frame ``frame`` turns with it), side b on ``body_b``. ``at_b`` is the
+    point on body b (home pose); a screw's bearing ``at_a`` is on body a, the other joints'
+    side a is where body b has taken ``at_b``."""
+
+    key: tuple
+    joint: object
+    kind: ConnectionKind
+    body_a: str
+    body_b: str
+    at_b: np.ndarray
+    at_a: np.ndarray | None
+    frame: np.ndarray
+    what: str
 
 
-def couplings_at(structure: Structure, frames: dict, interior: dict, keys) -> dict:
-    """``{key: (dofs, B)}`` of the joint elements named by ``keys`` at body ``frames``."""
-    out = {}
-    for j in structure.model.joints:
-        for key, ba, pa, bb, pb, fr, what in _joint_points(j, frames, structure.frames):
-            if key in keys:
-                a = attach(structure, ba, pa, frames[ba], what, key + ("a",), interior)
-                b = attach(structure, bb, pb, frames[bb], what, key + ("b",), interior)
-                out[key] = relative(a, b, fr)
-    return out
+def _elements(structure: Structure) -> tuple[_Element, ...]:
+    """The joint elements of every joint but the rigid ones, in order (computed once)."""
+    memo = structure.memo
+    if memo.elements is None:
+        out = []
+        for j in structure.model.joints:
+            if isinstance(j, FixedJoint):
+                continue
+            kind, fr = joint_kind(j), structure.frames[j.name]
+            if isinstance(j, SpringJoint):
+                out.append(_Element(("joint", j.name, ""), j, kind, j.body_a, j.body_b,
+                                    _point(j.at), None, fr, f"joint {j.name!r}"))
+            elif isinstance(j, LinearGuide):
+                out += [_Element(("joint", j.name, c.name), j, kind, j.rail_body,
+                                 j.carriage_body, _point(c.at), None, fr,
+                                 f"carriage {c.name!r} of guide {j.name!r}")
+                        for c in j.carriages]
+            elif isinstance(j, BallScrewJoint):
+                out.append(_Element(("joint", j.name, ""), j, kind, j.screw_body,
+                                    j.nut_body, _point(j.nut), _point(j.bearing), fr,
+                                    f"ball screw {j.name!r}"))
+        memo.elements = tuple(out)
+    return memo.elements
+
+
+def _point(x) -> np.ndarray:
+    p = np.array(x, dtype=float)
+    p.flags.writeable = False
+    return p
+
+
+def _home_attach(structure: Structure, body: str, point: np.ndarray, what: str, key: tuple,
+                 interior: dict) -> tuple[np.ndarray, np.ndarray]:
+    """``(dofs, G)`` of the point ``point`` of ``body`` (its home axes) in its own axes."""
+    part = structure.parts.get(body)
+    if body == GROUND or part is None:
+        return np.zeros(0, dtype=int), np.zeros((6, 0))
+    slot = structure.slot_of.get(key, (None, None))[1]
+    return part.attach(point, _ZERO, interior.get(body, {}), what, slot)
+
+
+def _coupling(structure: Structure, el: _Element, rel: Frame,
+              interior: dict) -> tuple[np.ndarray, np.ndarray]:
+    """``(dofs, B)`` of a joint element with body b at ``rel`` in the home axes of body a:
+    everything in body a's axes, where the joint frame is its home frame (the same, to
+    round-off, as turning both attachments and the frame into the machine frame)."""
+    pa = el.at_a if el.at_a is not None else rel.apply(el.at_b)
+    da, ga = _home_attach(structure, el.body_a, pa, el.what, el.key + ("a",), interior)
+    db, gb = _home_attach(structure, el.body_b, el.at_b, el.what, el.key + ("b",), interior)
+    if rel.rotated:
+        gb = np.vstack([rel.R @ gb[:3], rel.R @ gb[3:]])
+    dofs, b = _operator(da, ga, db, gb, el.frame, el.body_a == el.body_b)
+    dofs.flags.writeable = False
+    b.flags.writeable = False
+    return dofs, b
+
+
+def _side_key(structure: Structure, slot_keys: dict, body: str, key: tuple):
+    """The key of the bubble blocks an attachment couples through (None: none)."""
+    slot = structure.slot_of.get(key)
+    keys = slot_keys.get(body)
+    return None if slot is None or keys is None else keys.get(slot[1])
+
+
+def couplings_at(structure: Structure, pose: dict[str, float], keys) -> dict:
+    """``{key: (dofs, B)}`` of the joint elements named by ``keys`` at the complete
+    ``pose``."""
+    rel = _Relative(structure, pose)
+    interior = _interior(structure, rel)[0]
+    return {el.key: _coupling(structure, el, rel(el.body_a, el.body_b)[0], interior)
+            for el in _elements(structure) if el.key in keys}
 
 
 #: the kind of joint element of each joint type (subclasses before their bases)
@@ -324,38 +458,46 @@ def place(structure: Structure, pose: dict[str, float] | None = None) -> Placeme
     model = structure.model
     pose = check_pose(model, pose)
     frames = body_frames(model, pose)
-    interior, trip = _interior(structure, frames)
+    rel = _Relative(structure, pose)
+    interior, trip, slot_keys = _interior(structure, rel)
+    memo = structure.memo
 
     cached = structure.static_couplings
     conns: list[Connection] = []
     cons: list[Constraint] = []
     static = {c.name for c in structure.static_constraints}
     for j in model.joints:
-        if isinstance(j, FixedJoint):
-            if j.name not in static:
-                cons.append(rigid_joint(structure, j, frames, interior))
-            continue
-        kind = joint_kind(j)
-        for key, ba, pa, bb, pb, fr, what in _joint_points(j, frames, structure.frames):
-            hit = cached.get(key)
+        if isinstance(j, FixedJoint) and j.name not in static:
+            cons.append(rigid_joint(structure, j, frames, interior))
+    for el in _elements(structure):
+        j, key = el.joint, el.key
+        hit = cached.get(key)
+        screw = el.kind is ConnectionKind.SCREW
+        if hit is None or screw:
+            at, rkey = rel(el.body_a, el.body_b)
+        if hit is None:
+            ckey = (key, rkey, _side_key(structure, slot_keys, el.body_a, key + ("a",)),
+                    _side_key(structure, slot_keys, el.body_b, key + ("b",)))
+            hit = memo.couplings.get(ckey)
             if hit is None:
-                a = attach(structure, ba, pa, frames[ba], what, key + ("a",), interior)
-                b = attach(structure, bb, pb, frames[bb], what, key + ("b",), interior)
-                hit = relative(a, b, fr)
-            dofs, bm = hit
-            name = key[2] or j.name
-            if kind is not ConnectionKind.SCREW:
-                conns.append(Connection(name, j.name, kind, dofs, bm, fr, j.law, pb,
-                                        key=key))
-                continue
-            along = float((pb - pa) @ fr[0])
+                hit = memo.couplings.put(ckey, _coupling(structure, el, at, interior))
+        dofs, bm = hit
+        fr = turned(el.frame, frames[el.body_a])
+        pb = frames[el.body_b].apply(el.at_b)
+        name = key[2] or j.name
+        if not screw:
+            conns.append(Connection(name, j.name, el.kind, dofs, bm, fr, j.law, pb, key=key))
+            continue
+        along = float((at.apply(el.at_b) - el.at_a) @ el.frame[0])
+        law = memo.laws.get((key, abs(along)))
+        if law is None:
             try:
-                law = ScrewAt(j.law, abs(along))
+                law = memo.laws.put((key, abs(along)), ScrewAt(j.law, abs(along)))
             except ValueError as exc:
                 raise PoseError(f"ball screw {j.name!r} at pose {pose}: the nut is "
                                 f"{abs(along):.6g} m from the bearing: {exc}") from None
-            conns.append(Connection(name, j.name, kind, dofs, bm, fr, law, pb, abs(along),
-                                    1.0 if along >= 0 else -1.0, key))
+        conns.append(Connection(name, j.name, el.kind, dofs, bm, fr, law, pb, abs(along),
+                                1.0 if along >= 0 else -1.0, key))
     points = {pt.name: attach(structure, pt.body, frames[pt.body].apply(pt.at),
                               frames[pt.body], f"point {pt.name!r}", ("point", pt.name),
                               interior)

@@ -20,6 +20,7 @@ if TYPE_CHECKING:
     import scipy.sparse as sp
 
 from .bodies import BUILDERS, NODE_TOLERANCE, BeamPart, Part
+from .memo import PlacementMemo
 from .model.core import (
     GROUND,
     BallScrewJoint,
@@ -165,6 +166,11 @@ class Structure:
     static_rigid: dict = field(default_factory=dict, repr=False)
     #: each body's own blocks and rigid fit, for words about motions (labels.BodyBlocks)
     body_blocks: dict = field(default_factory=dict, repr=False)
+    #: what poses computed from bit-identical inputs (couplings, bubble blocks, screw
+    #: laws), bounded (:mod:`machdyn.memo`); every new structure (also ``replace``) starts
+    #: with its own, empty
+    memo: PlacementMemo = field(init=False, default_factory=PlacementMemo, repr=False,
+                                compare=False)
 
     @property
     def bodies(self) -> dict[str, Part]:
@@ -296,8 +302,7 @@ def static_side(structure: Structure, key: tuple, body: str, mover: str) -> bool
 
 
 def _with_static_couplings(structure: Structure) -> Structure:
-    from .kinematics import body_frames
-    from .placement import check_pose, couplings_at, interior_at
+    from .placement import check_pose, couplings_at
 
     sides: dict[tuple, bool] = {}
     body_of: dict[tuple, str] = {}
@@ -315,9 +320,8 @@ def _with_static_couplings(structure: Structure) -> Structure:
     if not static:
         return structure
     model = structure.model
-    off = body_frames(model, check_pose(model, {}))
     try:
-        found = couplings_at(structure, off, interior_at(structure, off), static)
+        found = couplings_at(structure, check_pose(model, {}), static)
     except Exception:  # noqa: BLE001 - off the body at home: placement reports it per pose
         return structure
     r = structure.rigid_coordinates
@@ -362,8 +366,9 @@ def _with_static_constraints(structure: Structure) -> Structure:
              and static_side(structure, ("joint", j.name, "", "b"), j.body_b, j.body_b)]
     if not fixed:
         return structure
-    off = body_frames(model, check_pose(model, {}))
-    interior = interior_at(structure, off)
+    home = check_pose(model, {})
+    off = body_frames(model, home)
+    interior = interior_at(structure, home)
     cons = tuple(rigid_joint(structure, j, off, interior) for j in fixed)
     elims = {}
     for group in clusters(list(cons), structure.n_dof):
