@@ -18,12 +18,12 @@ from dataclasses import dataclass, replace
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as sla
-import yaml
 
 import machdyn
 from machdyn import fe
 from machdyn.analysis.sweep import elastic_modes, pose_system
 from machdyn.fe.coupling import couple
+from machdyn.model.loader import built_materials, parse, solid_inputs
 from machdyn.structure import prepare
 
 EXAMPLE = "column_modalbody"
@@ -47,23 +47,17 @@ class Column:
 
 
 def column() -> Column:
+    """The example's column, read from its model file as the loader reads it."""
     path = machdyn.example_path(EXAMPLE)
-    raw = yaml.safe_load(path.read_text())
-    spec = raw["bodies"]["column"]
-    mat = raw["materials"][spec["material"]]
-    # PyYAML reads 110.0e9 (no sign in the exponent) as a string
-    material = fe.Material(*(float(mat[k]) for k in ("E", "nu", "density")))
-    # YAML 1.1 reads the key `on` as True
-    itfs = [fe.Interface(name, i["at"], fe.Patch(radius=i["radius"],
-                                                 node_set=i.get("on", i.get(True))),
-                         i.get("kind", "distributing"))
-            for name, i in spec["interfaces"].items()]
-    mesh = fe.column_mesh(**{k: v for k, v in spec["mesh"].items() if k != "generate"})
+    spec, _ = parse(path.read_text(), str(path))
+    body = spec.bodies["column"]
+    material, itfs, sets = solid_inputs(body, built_materials(spec))
+    mesh = fe.column_mesh(**body.mesh.model_dump(exclude={"generate"}))
     k, m = fe.stiffness(mesh, material), fe.mass(mesh, material)
     t = couple(mesh, itfs, m.diagonal())
     kc, mc = (t.T.T @ k @ t.T).tocsr(), (t.T.T @ m @ t.T).tocsr()
-    return Column(machdyn.load(path), mesh, material, itfs, spec["node_sets"], spec["modes"],
-                  kc, mc, t.n_boundary)
+    return Column(machdyn.load(path), mesh, material, itfs, sets, body.modes, kc, mc,
+                  t.n_boundary)
 
 
 def with_column(col: Column, n_modes: int, inertia: bool):

@@ -182,17 +182,24 @@ def gantry_file(tmp_path_factory, gantry_page):
 @pytest.fixture
 def opened(browser, gantry_file):
     """The gantry report open in a fresh page: ``(page, console messages, requests)``."""
+    page, messages, requests = _open_report(browser, gantry_file)
+    yield page, messages, requests
+    page.close()
+
+
+def _open_report(browser, path):
+    """A fresh page with the report at ``path`` loaded and drawn (its script reports
+    ready, no error): ``(page, console messages, requests)``."""
     page = browser.new_page(viewport={"width": 1280, "height": 900})
     messages, requests = [], []
     page.on("console", lambda m: messages.append((m.type, m.text)))
     page.on("pageerror", lambda e: messages.append(("pageerror", str(e))))
     page.on("request", lambda r: requests.append(r.url))
-    page.goto(gantry_file.as_uri())
+    page.goto(path.as_uri())
     page.wait_for_function("window.machdynReport && (window.machdynReport.ready || "
                            "window.machdynReport.error)", timeout=30_000)
     assert page.evaluate("window.machdynReport.error") is None
-    yield page, messages, requests
-    page.close()
+    return page, messages, requests
 
 
 def test_report_loads_without_errors_or_requests(opened, gantry_file):
@@ -456,15 +463,7 @@ def test_simulate_out_writes_the_report(tmp_path, capsys):
 def dynamics_opened(browser, dynamics_page, tmp_path):
     path = tmp_path / "report.html"
     path.write_text(dynamics_page, encoding="utf-8")
-    page = browser.new_page(viewport={"width": 1280, "height": 900})
-    messages, requests = [], []
-    page.on("console", lambda m: messages.append((m.type, m.text)))
-    page.on("pageerror", lambda e: messages.append(("pageerror", str(e))))
-    page.on("request", lambda r: requests.append(r.url))
-    page.goto(path.as_uri())
-    page.wait_for_function("window.machdynReport && (window.machdynReport.ready || "
-                           "window.machdynReport.error)", timeout=30_000)
-    assert page.evaluate("window.machdynReport.error") is None
+    page, messages, requests = _open_report(browser, path)
     yield page, messages, requests, path
     page.close()
 

@@ -1503,6 +1503,12 @@ def _print_lobes_map(lmap, title: str, depth: float | None, model) -> None:
             if ranges else "no speed of the grid"))
 
 
+def _zeta_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--zeta", type=float,
+                   help="modal damping ratio of every mode, in place of the model's modal "
+                        "damping (default: the model's damping section, else 0.02)")
+
+
 def _substructure_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--substructure", metavar="BODIES",
                    help="condense these bodies (names or patterns, comma-separated, e.g. "
@@ -1592,9 +1598,7 @@ def _parser() -> argparse.ArgumentParser:
     f.add_argument("--fmax", type=float, default=512.0, help="highest frequency (Hz), "
                                                               "default 512")
     f.add_argument("--lines", type=int, default=1024, help="spectral lines (default 1024)")
-    f.add_argument("--zeta", type=float,
-                   help="modal damping ratio of every mode, in place of the model's modal "
-                        "damping (default: the model's damping section, else 0.02)")
+    _zeta_option(f)
     f.add_argument("--modes", type=int, default=40,
                    help="modes in the superposition (default 40; the rest by the residual)")
     f.add_argument("--method", choices=["modal", "direct"], default="modal",
@@ -1661,9 +1665,7 @@ def _parser() -> argparse.ArgumentParser:
                         "every DOF of the system")
     s.add_argument("--modes", type=int, default=30,
                    help="modes in the basis (default 30)")
-    s.add_argument("--zeta", type=float,
-                   help="modal damping ratio of every mode, in place of the model's modal "
-                        "damping (default: the model's damping section, else 0.02)")
+    _zeta_option(s)
     s.add_argument("--prescribed", action="store_true",
                    help="leave out the model's drives (no drive inputs or encoders; their "
                         "motor joints keep their stiffness)")
@@ -1713,9 +1715,7 @@ def _lobes_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--uff", metavar="FILE",
                    help="a measured tool point: the xx, xy, yx, yy FRFs of a UFF 58 file "
                         "(zero-order method)")
-    p.add_argument("--zeta", type=float,
-                   help="modal damping ratio of every mode, in place of the model's modal "
-                        "damping (default: the model's damping section, else 0.02)")
+    _zeta_option(p)
     p.add_argument("--axis", action="append", metavar="AXIS=START:STOP:COUNT",
                    help="lobes over the poses of this axis (m), e.g. X=-0.4:0.4:41; repeat "
                         "for a grid: lobes_map.csv, envelope.csv, envelope.png, "
@@ -1761,9 +1761,7 @@ def _simulate_options(p: argparse.ArgumentParser) -> None:
                         "first point)")
     p.add_argument("--tolerance", type=float, default=1e-6,
                    help="settling band about the final value (m, default 1e-6)")
-    p.add_argument("--zeta", type=float,
-                   help="modal damping ratio of every mode, in place of the model's modal "
-                        "damping (default: the model's damping section, else 0.02)")
+    _zeta_option(p)
     p.add_argument("--modes", type=int, default=12,
                    help="modes per sampled pose in the reduction basis (default 12)")
     p.add_argument("--prescribed", action="store_true",

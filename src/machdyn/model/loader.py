@@ -469,12 +469,17 @@ def _inertia(v) -> tuple:
     return tuple(map(tuple, np.diag(a) if a.shape == (3,) else a))
 
 
+def built_materials(spec: s.ModelSpec) -> dict[str, sec.Material]:
+    """The file's materials by name (mixtures mixed)."""
+    return {n: _material(n, m, spec.materials) for n, m in spec.materials.items()}
+
+
 def build(spec: s.ModelSpec, source: str = "<python>", lines: dict | None = None) -> Model:
     """Turn a checked :class:`ModelSpec` into a :class:`Model` (raises ModelError with paths).
 
     ``lines`` (field path -> line in the file) is kept in ``Model.lines`` for messages."""
     _dof_limit(spec)
-    materials = {n: _material(n, m, spec.materials) for n, m in spec.materials.items()}
+    materials = built_materials(spec)
     sections: dict = {}
 
     def section(name: str, nu: float):
@@ -677,6 +682,25 @@ def _modal(spec, materials: dict, source: str, path: tuple):
         return _reduced(spec.bundle, source, path + ("bundle",))
     from .. import fe
 
+    material, interfaces, sets = solid_inputs(spec, materials, path)
+    try:
+        if isinstance(spec.mesh, s.MeshFileSpec):
+            base = Path(source).parent if Path(source).is_file() else Path.cwd()
+            mesh_path = Path(spec.mesh.file)
+            mesh_path = mesh_path if mesh_path.is_absolute() else base / mesh_path
+            return fe.reduce_solid(mesh_path, material, interfaces, n_modes=spec.modes,
+                                   node_sets=sets, inertia=spec.corrections == "inertia")
+        return _generated(spec, material, interfaces, sets)
+    except ModelError as exc:
+        raise ModelError(exc.message, path + ("mesh",)) from None
+
+
+def solid_inputs(spec: s.ModalSpec, materials: dict, path: tuple = ()):
+    """``(fe.Material, [fe.Interface], {node set: [interface names]})`` of a modal body
+    given by a mesh, as the loader reduces it; ``materials`` are the file's materials
+    (built, :mod:`machdyn.sections`)."""
+    from .. import fe
+
     if spec.material is None:
         raise ModelError("a mesh needs its 'material' (E, nu, density)", path + ("material",))
     mat = _lookup(materials, spec.material, "material", path + ("material",))
@@ -691,17 +715,7 @@ def _modal(spec, materials: dict, source: str, path: tuple):
             if m not in spec.interfaces:
                 raise ModelError(f"node set {set_name!r}: no interface {m!r}",
                                  path + ("node_sets", set_name))
-    sets = {k: list(v) for k, v in spec.node_sets.items()}
-    try:
-        if isinstance(spec.mesh, s.MeshFileSpec):
-            base = Path(source).parent if Path(source).is_file() else Path.cwd()
-            mesh_path = Path(spec.mesh.file)
-            mesh_path = mesh_path if mesh_path.is_absolute() else base / mesh_path
-            return fe.reduce_solid(mesh_path, material, interfaces, n_modes=spec.modes,
-                                   node_sets=sets, inertia=spec.corrections == "inertia")
-        return _generated(spec, material, interfaces, sets)
-    except ModelError as exc:
-        raise ModelError(exc.message, path + ("mesh",)) from None
+    return material, interfaces, {k: list(v) for k, v in spec.node_sets.items()}
 
 
 def _generated(spec, material, interfaces, sets):
@@ -840,6 +854,19 @@ def _more(source: str, count: int) -> str:
 
 def loads(text: str, source: str = "<string>") -> Model:
     """Parse and validate a model from YAML text; ``source`` names it in errors."""
+    spec, lines = parse(text, source)
+    try:
+        return build(spec, source, lines)
+    except ModelError as exc:
+        line, _ = _line_of(lines, exc.path)
+        where = f"{source}:{line}" if line else source
+        raise ModelFileError(f"{where}: {field_path(exc.path)}: {exc.message}",
+                             exc.path) from None
+
+
+def parse(text: str, source: str = "<string>") -> tuple[s.ModelSpec, dict]:
+    """The checked :class:`ModelSpec` of YAML text and its lines (field path -> line), before
+    it is built into a model (:func:`build`)."""
     if len(text) > MAX_FILE_BYTES:
         raise ModelFileError(f"{source}: {len(text):,} characters, more than the limit of "
                              f"{MAX_FILE_BYTES:,} for a model file ({_LIMITS})")
@@ -856,13 +883,7 @@ def loads(text: str, source: str = "<string>") -> Model:
             where = f"{source}:{line}" if line else source
             msgs.append(f"{where}: {field_path(path)}: {_explain(err)}")
         raise ModelFileError("\n".join(msgs) + _more(source, len(errors))) from None
-    try:
-        return build(spec, source, lines)
-    except ModelError as exc:
-        line, _ = _line_of(lines, exc.path)
-        where = f"{source}:{line}" if line else source
-        raise ModelFileError(f"{where}: {field_path(exc.path)}: {exc.message}",
-                             exc.path) from None
+    return spec, lines
 
 
 def load(path: str | Path) -> Model:
