@@ -119,6 +119,11 @@ def test_reduced_sweep_does_not_depend_on_the_chunks(gantry_sweeps):
         par = sweep(model, poses, n=8, basis="reduced", executor=ex, jobs=2)
     np.testing.assert_array_equal(par.frequency_hz, reduced.frequency_hz)
     np.testing.assert_array_equal(par.bound, reduced.bound)
+    # the tracking too: a reference pose in another chunk is evaluated with the sweep's
+    # basis, as it is where it is requested (before: MAC values 2.6e-9 apart)
+    np.testing.assert_array_equal(par.mode_index, reduced.mode_index)
+    np.testing.assert_array_equal(par.mac, reduced.mac)
+    np.testing.assert_array_equal(par.min_mac, reduced.min_mac)
 
 
 def test_auto_solves_exactly_where_the_basis_cannot_pay(gantry_sweeps):

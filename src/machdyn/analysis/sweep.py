@@ -334,9 +334,10 @@ def _summarise(structure: Structure, poses, options: PoseOptions, references, ex
     needed = {tuple(r) for refs in references for r in refs}
     shapes_of = {}
     for j, q in enumerate(extra):
+        # with the sweep's basis: a reference's modes are the same wherever it is computed
         shapes_of[("extra", j)] = evaluate_pose(structure, q, options.n_solve,
                                                 options.stiffness, options.gravity,
-                                                options.loads)
+                                                options.loads, basis=options.basis)
     out = []
     for i, (q, refs) in enumerate(zip(poses, references)):
         r = _evaluate(structure, [q], options)[0]
@@ -673,7 +674,8 @@ def sweep(model: Model, poses: list[dict[str, float]], n: int = 8,
             len(full), len(axes))
         reference = _references(coords)
         results = run(full, [()] + [(r,) for r in reference[1:]], full, 0, options, progress)
-        light = PoseOptions(options.n_solve, stiffness, gravity, loads)
+        # midpoints and the ends of their links with the requested poses' own modes
+        light = PoseOptions(options.n_solve, stiffness, gravity, loads, basis=options.basis)
         order, macs, warnings, added = _refine(
             results, reference, axes, n, mac_threshold, refine_levels, refine_poses,
             lambda mids, ends, pool: run(mids, ends, pool, len(pool), light), model)
