@@ -484,3 +484,49 @@ def test_point_stiffness_maps(gantry, tmp_path):
     assert "point_stiffness.png" in sweep_files(one)
     with pytest.raises(machdyn.MachdynError, match="unknown point 'nose'"):
         sweep(gantry, poses, n=2, point="nose")
+
+
+TILTING_TABLE = """
+machdyn: 1
+gravity: [0, 0, -9.81]
+bodies:
+  table: {type: rigid, mass: 200, com: [0, 0, 0.1], inertia: [8, 10, 15]}
+  slide: {type: rigid, mass: 60, com: [0.1, 0, 0.25], inertia: [0.6, 0.9, 1.2]}
+axes:
+  A: {type: rotary, origin: [0, 0, 0], direction: [0, 1, 0], min: -90deg, max: 90deg,
+      moves: table}
+  S: {direction: [1, 0, 0], min: -0.2, max: 0.2, moves: slide, on: table}
+joints:
+  - {name: trunnion, type: rotary_bearing, bodies: [ground, table], at: [0, 0, 0],
+     axis: [0, 1, 0], axial: 5.0e8, radial: 8.0e8, tilt: 4.0e7, torsional: 2.0e6}
+  - name: rails
+    type: linear_guide
+    rail_body: table
+    carriage_body: slide
+    direction: [1, 0, 0]
+    normal: [0, 0, 1]
+    carriages:
+      - {name: c1, at: [-0.05, -0.15, 0.2]}
+      - {name: c2, at: [0.25, -0.15, 0.2]}
+      - {name: c3, at: [-0.05, 0.15, 0.2]}
+      - {name: c4, at: [0.25, 0.15, 0.2]}
+    law: {type: hertz, ball_diameter: 6.35e-3, conformity: 0.54, balls: 40,
+          contact_angle_deg: 45, preload_fraction: 0.04, dynamic_load_rating: 100}
+  - {name: screw, type: ball_screw, screw_body: table, nut_body: slide,
+     direction: [1, 0, 0], nut: [0.1, 0, 0.22], bearing: [-0.4, 0, 0.22], stiffness: 2.0e8}
+"""
+
+
+def test_rating_warnings_name_a_rotary_axis_in_degrees():
+    """A slide of 60 kg on four carriages rated C = 100 N (about 147 N each when level)
+    on a table that A tilts: the sweep over A and S warns of each overloaded carriage with
+    the pose of its largest load, A in deg and S in m (A was printed in m)."""
+    model = machdyn.loads(TILTING_TABLE)
+    a_deg = np.array([60.0, 10.0])  # the load falls as cos(A): largest at 10 deg
+    res = sweep(model, grid({"A": np.radians(a_deg), "S": [0.1]}), n=2)
+    cs = [k for k, kind in enumerate(res.joint_kinds) if kind == "carriage"]
+    assert len(cs) == 4 and len(res.warnings) == 4
+    for k, text in zip(cs, res.warnings):
+        assert np.argmax(np.abs(res.load_N[:, k])) == 1 and abs(res.load_N[1, k]) > 100.0
+        assert f"carriage {res.joint_names[k]!r}" in text
+        assert text.endswith("at A = 10 deg, S = 0.1 m)"), text

@@ -793,7 +793,8 @@ def rating_warnings(model: Model, joints, load: np.ndarray, poses: np.ndarray,
         over = np.abs(load[:, k]) > c
         if over.any():
             p = int(np.nanargmax(np.abs(load[:, k])))
-            where = ", ".join(f"{a} = {v:g} m" for a, v in zip(axes, poses[p])) or "the pose"
+            where = _pose_text(dict(zip(axes, map(float, poses[p]))), model) if axes \
+                else "the pose"  # each axis in its unit (a rotary one in deg)
             out.append(f"carriage {j.name!r} of {j.joint!r} is loaded beyond its dynamic load "
                        f"rating C = {c:.0f} N at {int(over.sum())} of {len(load)} poses "
                        f"(largest {load[p, k]:.0f} N at {where})")
