@@ -56,6 +56,10 @@ class ReducedBody:
         ``(points (p, 3), triangles (t, 3) int)`` of a surface mesh for drawing.
     source : str
         Where the body comes from (file, cache entry), for messages.
+    patches : tuple of dict
+        For a body machdyn reduced from a mesh: what each interface point was tied to
+        (:func:`machdyn.fe.coupling.patch_summary`: kind, node count, node set, radius),
+        in the order of ``nodes``; empty for imported matrices.
     """
 
     nodes: np.ndarray
@@ -71,6 +75,7 @@ class ReducedBody:
     modal_damping: np.ndarray | None = None
     surface: tuple | None = None
     source: str = "<python>"
+    patches: tuple = ()
 
     @property
     def n_dof(self) -> int:
