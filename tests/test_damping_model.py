@@ -93,12 +93,13 @@ def test_modal_ratios_per_mode_then_global(tmp_path, capsys):
         damping:
           zeta: 0.02
           per_mode: [0.01, 0.04]
+          by: rank
         """))
     assert main(["modes", str(p), "--n", "6", "--damped", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)["damped_modes"]
     ratios = [m["damping_ratio"] for m in out["modes"]]
     assert ratios == pytest.approx([0.01, 0.04, 0.02, 0.02, 0.02, 0.02], rel=1e-9)
-    assert out["damping"].startswith("zeta = 0.01, 0.04 (then 0.02)")
+    assert out["damping"].startswith("zeta = 0.01, 0.04 by rank (then 0.02)")
 
 
 def test_zeta_replaces_the_modal_part_only(tmp_path, capsys):

@@ -2,9 +2,11 @@
 
 A :class:`Damping` combines three independent parts, each optional:
 
-- **modal damping ratios** ``zeta`` (one global ratio) and ``per_mode`` (ratios of the first
-  elastic modes, in the order of :func:`machdyn.modal`; modes beyond the list take
-  ``zeta``). In a modal superposition mode ``r`` gets the modal damping ``2 zeta_r omega_r``;
+- **modal damping ratios**: ``zeta`` (one global ratio), ratios that belong to physical
+  modes (``modes``: :class:`~machdyn.model.damping.ModeRatio`, by label, frequency band or
+  a reference mode at a reference pose; :func:`mode_ratios` finds them at each pose) and
+  ``per_mode`` (ratios by rank: the first elastic modes in ascending frequency at each
+  pose). In a modal superposition mode ``r`` gets the modal damping ``2 zeta_r omega_r``;
   as a matrix (direct solution, complex modes) it is
   ``C_modal = M_r Phi_r diag(2 zeta_r omega_r) Phi_r' M_r`` over the computed modes (modes
   not computed are then undamped by this part);
@@ -24,6 +26,7 @@ frequencies and damping ratios.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -31,11 +34,18 @@ import scipy.linalg as la
 import scipy.sparse as sp
 
 from ..errors import MachdynError
-from ..model.damping import NONE, Damping  # noqa: F401  (re-exported)
+from ..kinematics import rotate_dofs
+from ..labels import label_modes
+from ..model.damping import NONE, Damping, ModeRatio  # noqa: F401  (re-exported)
 from ..system import System, add_triplets
+from ..units import pose_text
 
 #: Largest reduced DOF count for the dense state-space eigenproblem (2n x 2n).
 COMPLEX_MODES_MAX_DOF = 3000
+#: Eigenvalues (omega^2) closer than this (relative, chained) are one cluster of repeated
+#: modes: their shapes are any basis of one subspace (different on every BLAS kernel), so
+#: ratios given by mode are averaged over the cluster (as in fe.craig_bampton.CLUSTER).
+CLUSTER = 1e-6
 
 
 def _joint_triplets(system: System, damping: Damping):
@@ -137,14 +147,183 @@ def reduce(system: System, c_full):
     return t.T @ c_full @ t
 
 
+# ---------------------------------------------------------------- ratios by mode
+def resolve(structure, damping: Damping) -> Damping:
+    """``damping`` with the shape of every reference mode (:class:`ModeRatio` with
+    ``pose`` and ``mode``) computed for ``structure``: elastic mode ``mode`` at its pose,
+    the system linearised at the operating point under the model's gravity (as
+    ``machdyn modes --pose`` gives it), mass-normalised and turned into the machine frame.
+    Do it once before many poses (a sweep, a map); :func:`mode_ratios` does it itself
+    where it is not done. Entries already resolved for this structure are kept."""
+    from ..placement import place
+    from .modal import modal
+    from .operating import Stiffness, system_at
+
+    todo = [m for m in damping.modes if m.mode is not None and not _resolved(m, structure)]
+    if not todo:
+        return damping
+    found = {}
+    for pose in dict.fromkeys(m.pose for m in todo):
+        want = max(m.mode for m in todo if m.pose == pose)
+        where = ", ".join(f"{k} = {v:g}" for k, v in pose) or "the home pose"
+        try:
+            placement = place(structure, dict(pose))
+            system = system_at(structure, placement, Stiffness.LOAD)
+            k = want
+            while True:  # as many elastic modes as asked, above the free motions
+                res = modal(system, n=k, label=False, check=False)
+                n_rigid = int(np.count_nonzero(res.rigid))
+                if k - n_rigid >= want or res.frequency_hz.size < k:
+                    break
+                k = want + n_rigid
+        except MachdynError as exc:
+            raise MachdynError(f"damping: the reference pose {where}: {exc}") from None
+        el = ~res.rigid
+        if int(el.sum()) < want:
+            raise MachdynError(f"damping: reference mode {want} at {where}: the machine has "
+                               f"only {int(el.sum())} elastic modes there")
+        shapes = rotate_dofs(placement.rotations, res.shapes[:, el][:, :want])
+        found[pose] = (shapes, res.frequency_hz[el][:want])
+    modes = tuple(dataclasses.replace(m, shape=found[m.pose][0][:, m.mode - 1],
+                                      frequency_hz=float(found[m.pose][1][m.mode - 1]))
+                  if m in todo else m for m in damping.modes)
+    return dataclasses.replace(damping, modes=modes)
+
+
+def _resolved(m: ModeRatio, structure) -> bool:
+    return m.shape is not None and m.shape.shape == (structure.n_dof,)
+
+
+def _mac(a: np.ndarray, b: np.ndarray, m) -> np.ndarray:
+    """Mass-weighted MAC between the columns of ``a`` (n, k) and ``b`` (n, l)."""
+    ab = a.T @ np.asarray(m @ b)
+    aa = np.einsum("ij,ij->j", a, np.asarray(m @ a))
+    bb = np.einsum("ij,ij->j", b, np.asarray(m @ b))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = ab**2 / np.outer(aa, bb)
+    return np.nan_to_num(out, nan=0.0, posinf=0.0)
+
+
+def _clusters(omega2: np.ndarray) -> list[np.ndarray]:
+    """Index groups of (nearly) repeated eigenvalues of ascending ``omega2``
+    (:data:`CLUSTER`)."""
+    groups, start = [], 0
+    for i in range(1, omega2.size + 1):
+        if i == omega2.size or omega2[i] - omega2[i - 1] > CLUSTER * abs(omega2[i - 1]):
+            groups.append(np.arange(start, i))
+            start = i
+    return groups
+
+
+def _identified(s: np.ndarray) -> np.ndarray:
+    """Weight of the reference ratios in a mode whose MACs to the reference modes sum to
+    ``s``: ``t^2 (3 - 2 t)`` with ``t = min(1, 2 s)``, 1 from ``s = 1/2`` on (a reference
+    mode has a MAC above 1/2 with at most one mode of a pose, so there the mode is
+    identified and takes the reference ratios whole), 0 at ``s = 0``, continuous with its
+    slope in between."""
+    t = np.clip(2.0 * s, 0.0, 1.0)
+    return t * t * (3.0 - 2.0 * t)
+
+
+def mode_ratios(system: System, damping: Damping, frequency_hz, shapes,
+                labels=None) -> np.ndarray:
+    """The modal damping ratio (k,) of each of ``k`` elastic modes of ``system``
+    (``frequency_hz`` (k,) ascending, undamped; ``shapes`` (n_dof, k) over the full DOF
+    space, any normalisation; ``labels`` their labels, computed here where a label rule
+    needs them and none are given).
+
+    In order of precedence:
+
+    1. **reference modes** (``pose`` and ``mode``): with the MAC ``m_rl`` of mode ``r``
+       to reference mode ``l`` (mass-weighted by the structure's mass, shapes compared
+       in the machine frame, as a sweep tracks modes), ``s_r = sum_l m_rl``, the
+       reference ratio ``zbar_r = sum_l m_rl zeta_l / s_r`` and the weight
+       ``g = t^2 (3 - 2 t)``, ``t = min(1, 2 s_r)``:
+       ``zeta_r = g zbar_r + (1 - g) zeta_r'`` with ``zeta_r'`` the ratio of the rules
+       below. A mode identified with one reference mode (MAC >= 1/2, none with the other
+       references) takes its ratio exactly, however its shape drifts over the travel;
+       where two referenced modes mix (a veering of their frequencies) the ratio passes
+       from one to the other continuously with the mix;
+    2. **labels**: every mode so labelled (an error where no mode of those computed has
+       the label);
+    3. **bands**: every mode with ``low <= f < high``;
+    4. ``per_mode`` by rank, then ``zeta``.
+
+    Within a cluster of repeated frequencies (:data:`CLUSTER`) the ratios are averaged:
+    the shapes there are any basis of one subspace."""
+    f = np.asarray(frequency_hz, float).ravel()
+    k = f.size
+    z = np.full(k, damping.zeta)
+    n = min(k, len(damping.per_mode))
+    z[:n] = damping.per_mode[:n]
+    if not damping.modes or k == 0:
+        return z if not damping.per_mode else _cluster_mean(z, f)
+    structure = system.structure
+    for m in damping.modes:
+        if m.band is not None:
+            z[(f >= m.band[0]) & (f < m.band[1])] = m.zeta
+    rules = [m for m in damping.modes if m.label is not None]
+    if rules:
+        if labels is None or len(labels) != k:
+            labels = label_modes(structure, np.asarray(shapes), (2 * np.pi * f) ** 2,
+                                 system.placement.frames)
+        for m in rules:
+            hit = np.array([lab == m.label for lab in labels], dtype=bool)
+            if not hit.any():
+                where = pose_text(structure.model, system.placement.pose, "the home pose")
+                there = "; ".join(f"{i + 1}: {lab} ({fr:.4g} Hz)"
+                                  for i, (lab, fr) in enumerate(zip(labels, f)))
+                raise MachdynError(
+                    f"damping: no mode at {where} is labelled {m.label!r} (of the {k} "
+                    f"computed there: {there}). A label follows the largest motion and "
+                    "changes where modes mix; give this mode by a reference mode "
+                    "('reference: {pose: ..., mode: ...}', followed by MAC) or by a band")
+            z[hit] = m.zeta
+    z = _cluster_mean(z, f)
+    refs = [m for m in damping.modes if m.mode is not None]
+    if refs:
+        if not all(_resolved(m, structure) for m in refs):
+            damping = resolve(structure, damping)
+            refs = [m for m in damping.modes if m.mode is not None]
+        psi = rotate_dofs(system.placement.rotations,
+                          np.column_stack([m.shape for m in refs]), inverse=True)
+        mac = _mac(np.asarray(shapes, float), psi, structure.M)  # (k, l)
+        zl = np.array([m.zeta for m in refs])
+        for c in _clusters((2 * np.pi * f) ** 2):
+            mc = mac[c].mean(axis=0)  # invariant: the references' projection on the cluster
+            s = float(mc.sum())
+            if s > 0:
+                g = float(_identified(np.array(s)))
+                z[c] = g * float(mc @ zl) / s + (1.0 - g) * z[c]
+    return z
+
+
+def _cluster_mean(z: np.ndarray, f: np.ndarray) -> np.ndarray:
+    for c in _clusters((2 * np.pi * f) ** 2):
+        if c.size > 1:
+            z[c] = z[c].mean()
+    return z
+
+
+def modal_ratios(system: System, damping: Damping, modes) -> np.ndarray:
+    """:func:`mode_ratios` of the elastic modes of ``modes`` (a
+    :class:`~machdyn.analysis.modal.ModalResult` of ``system``), in their order."""
+    el = ~np.asarray(modes.rigid, bool)
+    if not damping.modes:
+        return mode_ratios(system, damping, modes.frequency_hz[el], None)
+    labels = tuple(lab for lab, e in zip(modes.labels, el) if e) if modes.labels else None
+    return mode_ratios(system, damping, modes.frequency_hz[el], modes.shapes[:, el], labels)
+
+
 def modal_damping_matrix(system: System, damping: Damping, modes) -> np.ndarray:
     """Reduced matrix of the modal part, ``M_r Phi_r diag(2 zeta_r omega_r) Phi_r' M_r``,
     over the elastic modes of ``modes`` (a :class:`~machdyn.analysis.modal.ModalResult`);
-    it gives mode r exactly the ratio ``zeta_r`` and leaves the others' undamped."""
+    it gives mode r exactly the ratio ``zeta_r`` (:func:`modal_ratios`) and leaves the
+    others' undamped."""
     mr = system.reduced_mass
     elastic = ~modes.rigid
     phi = system.coordinates(modes.shapes[:, elastic])
-    coef = 2 * damping.ratios(int(elastic.sum())) * modes.omega[elastic]
+    coef = 2 * modal_ratios(system, damping, modes) * modes.omega[elastic]
     mphi = np.asarray(mr @ phi)
     return (mphi * coef) @ mphi.T
 

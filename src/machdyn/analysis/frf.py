@@ -33,7 +33,7 @@ import scipy.sparse.linalg as spla
 
 from ..errors import MachdynError
 from ..system import System
-from .damping import NONE, Damping, damping_matrix, reduced_damping
+from .damping import NONE, Damping, damping_matrix, modal_ratios, reduced_damping
 
 DIRECTIONS = ("x", "y", "z", "rx", "ry", "rz")
 
@@ -264,7 +264,7 @@ def modal_receptance(system: System, outputs, inputs=None, *, damping: Damping =
     wr[modes.rigid] = 0.0
     elastic = ~modes.rigid
     c = np.zeros(wr.size)
-    c[elastic] = 2 * damping.ratios(int(elastic.sum())) * wr[elastic]
+    c[elastic] = 2 * modal_ratios(system, damping, modes) * wr[elastic]
     c += damping.alpha + damping.beta * wr**2
     # joint dampers and the modal bodies' own damping, by their modal projection
     cj = damping_matrix(system, Damping(joints=damping.joints,

@@ -19,6 +19,7 @@ SI units throughout (m, Hz, rpm for spindle speeds).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from concurrent.futures import ProcessPoolExecutor
 from contextlib import ExitStack
@@ -38,6 +39,7 @@ from .chatter import (
     sdm_lobes,
     zoa_lobes,
 )
+from .damping import resolve
 
 METHODS = ("zoa", "sdm")
 #: modes below this fraction of the largest resonant peak are left out of the SDM
@@ -174,6 +176,8 @@ def pose_lobes(model, poses: list[dict[str, float]], milling: Milling, rpm,
 
     structure = prepare(model)
     out = []
+    # the damping's reference modes once for all poses
+    options = dataclasses.replace(options, damping=resolve(structure, options.damping))
     with blas_threads(structure):
         for p in poses:
             dyn = pose_dynamics(structure, p, milling, options)

@@ -30,7 +30,7 @@ from ..model.damping import Damping
 from ..placement import check_pose, place
 from ..structure import Structure, prepare
 from ..system import System, assemble
-from .damping import damping_matrix
+from .damping import damping_matrix, mode_ratios, resolve
 from .drives import Drive
 from .operating import linearised
 from .static import gravity_load, point_load
@@ -315,6 +315,8 @@ def reduce_path(model: Model, profiles: dict, t_end: float, drives: tuple[Drive,
 
     stiffness = Stiffness.LOAD if stiffness is None else stiffness
     structure = structure or prepare(model)
+    if damping is not None:  # its reference modes once for every sample
+        damping = resolve(structure, damping)
     fixed = dict(fixed or {})
     times = _profiles_times(profiles, t_end, fraction)
     axes = [model.axis(a) for a in profiles]
@@ -397,7 +399,8 @@ def reduce_path(model: Model, profiles: dict, t_end: float, drives: tuple[Drive,
             # the structure, not from the size of the eigenvalues
             elastic = np.arange(lam.size) >= _free_count(system)
             zeta = np.zeros(lam.size)
-            zeta[elastic] = damping.ratios(int(elastic.sum()))
+            zeta[elastic] = mode_ratios(system, damping, w[elastic] / (2 * np.pi),
+                                        phi @ vec[:, elastic])
             mv = mm[i] @ vec
             cc[i] += (mv * (2 * zeta * w)) @ mv.T
         frames = system.placement.frames

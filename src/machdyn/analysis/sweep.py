@@ -640,6 +640,10 @@ def sweep(model: Model, poses: list[dict[str, float]], n: int = 8,
         if not 0.0 <= float(damping) < 1.0:
             raise MachdynError(f"a modal damping ratio must lie in [0, 1), got {damping}")
         damping = Damping.modal(float(damping))
+    if point is not None:  # the damping's reference modes once, here, for every worker
+        from .damping import resolve
+
+        damping = resolve(structure, damping)
     if not fmax_hz > 0:
         raise MachdynError(f"fmax_hz must be > 0, got {fmax_hz}")
     options = PoseOptions(n + TRACK_MARGIN, stiffness, gravity, loads, ideal_pass, point,

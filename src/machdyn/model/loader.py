@@ -45,7 +45,7 @@ from .core import (
     field_path,
     unit,
 )
-from .damping import NONE, Damping
+from .damping import NONE, Damping, ModeRatio, check_mode_ratios
 
 
 class ModelFileError(ModelError):
@@ -549,7 +549,8 @@ def build(spec: s.ModelSpec, source: str = "<python>", lines: dict | None = None
                                          j.bearing, screw_law(j, ("joints", len(joints)))))
     points = tuple(Point(n, p.body, p.at) for n, p in spec.points.items())
     model = Model(tuple(bodies), tuple(joints), axes, points, spec.gravity, spec.name, source,
-                  dict(lines or {}), _damping(spec.damping), _drives(spec.drives))
+                  dict(lines or {}), _damping(spec.damping, {a.name: a for a in axes}),
+                  _drives(spec.drives))
     return model if spec.substructure is None else _condensed(model, spec.substructure)
 
 
@@ -647,10 +648,52 @@ def _bearing(j: s.RotaryBearingSpec, path: tuple) -> RotaryBearing:
                          _axis_frame(j.axis, path + ("axis",)), axis=tuple(j.axis), drive=how)
 
 
-def _damping(spec) -> Damping:
-    """The model's :class:`Damping` from its ``damping:`` section (none: undamped)."""
+def _damping(spec, axes: dict | None = None) -> Damping:
+    """The model's :class:`Damping` from its ``damping:`` section (none: undamped);
+    ``axes`` are the model's axes (name -> :class:`Axis`), for the reference poses."""
     if spec is None:
         return NONE
+    where = ("damping",)
+    if spec.per_mode and spec.by != "rank":
+        raise ModelError(
+            "per_mode gives the r-th elastic mode in ascending frequency at each pose the "
+            "r-th ratio, so where two modes change order over the travel a ratio moves from "
+            "one physical mode to the other. Give ratios that belong to a mode under "
+            "'modes:' (by label, band or a reference mode, docs/damping.md), or write "
+            "'by: rank' next to per_mode to keep the ratios by rank", where + ("per_mode",))
+    if spec.by is not None and not spec.per_mode:
+        raise ModelError("'by: rank' belongs with per_mode (ratios by rank); there is none",
+                         where + ("by",))
+    modes = []
+    for i, m in enumerate(spec.modes):
+        at = where + ("modes", i)
+        kinds = [k for k in ("label", "band", "reference") if getattr(m, k) is not None]
+        if len(kinds) != 1:
+            raise ModelError("give exactly one of 'label' (a mode label of machdyn modes), "
+                             "'band' ([low, high] Hz) or 'reference' ({pose: {X: 0}, "
+                             "mode: 3}), got " + (" and ".join(kinds) or "none"), at)
+        pose = None
+        if m.reference is not None:
+            pose = m.reference.pose
+            for a, v in pose.items():
+                ax = (axes or {}).get(a)
+                if ax is None:
+                    raise ModelError(f"the reference pose names {a!r}, which is no axis; "
+                                     f"the axes are {sorted(axes or {})}",
+                                     at + ("reference", "pose", a))
+                if not ax.min <= v <= ax.max:
+                    raise ModelError(f"{a} = {v:g} lies outside the axis's travel "
+                                     f"[{ax.min:g}, {ax.max:g}]",
+                                     at + ("reference", "pose", a))
+        try:
+            modes.append(ModeRatio(m.zeta, m.label, m.band, pose,
+                                   None if m.reference is None else m.reference.mode))
+        except MachdynError as exc:
+            raise ModelError(str(exc), at) from None
+    try:
+        check_mode_ratios(modes)
+    except MachdynError as exc:
+        raise ModelError(str(exc), where + ("modes", exc.index)) from None
     motions = ("x", "y", "z", "rx", "ry", "rz")
     joints = {n: tuple(getattr(d, m) for m in motions) for n, d in spec.joints.items()}
     alpha = beta = 0.0
@@ -663,7 +706,8 @@ def _damping(spec) -> Damping:
         except MachdynError as exc:
             raise ModelError(str(exc), ("damping", "rayleigh")) from None
         alpha, beta = ray.alpha, ray.beta
-    return Damping(spec.zeta, tuple(spec.per_mode), alpha, beta, joints)
+    return Damping(spec.zeta, tuple(spec.per_mode), alpha, beta, joints,
+                   modes=tuple(modes))
 
 
 def _modal(spec, materials: dict, source: str, path: tuple):

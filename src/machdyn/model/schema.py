@@ -502,11 +502,37 @@ class RayleighFromRatios(Strict):
     zeta2: Annotated[Real, Field(ge=0, lt=1)]
 
 
+class ReferenceModeSpec(Strict):
+    """A mode at a reference pose, followed to every pose by MAC."""
+
+    pose: dict[str, Real] = Field(
+        {}, max_length=100, description="axis positions (m, rad on a rotary axis); axes not "
+                                        "named stand at home")
+    mode: Count = Field(description="elastic mode at that pose, 1 = the lowest")
+
+
+class ModeDampingSpec(Strict):
+    """A damping ratio that belongs to a physical mode: give one of label, band, reference."""
+
+    zeta: Annotated[Real, Field(ge=0, lt=1)] = Field(description="its damping ratio")
+    label: Annotated[str, Field(min_length=1, max_length=200)] | None = Field(
+        None, description="the modes so labelled (machdyn modes), e.g. 'headstock: "
+                          "translation X'")
+    band: tuple[NonNegative, Positive] | None = Field(
+        None, description="[low, high] Hz: the modes with low <= f < high")
+    reference: ReferenceModeSpec | None = None
+
+
 class DampingSpec(Strict):
     zeta: Annotated[Real, Field(ge=0, lt=1)] = Field(
         0.0, description="modal damping ratio of every mode")
+    modes: list[ModeDampingSpec] = Field(
+        [], max_length=1000, description="ratios of physical modes, by label, band or "
+                                         "reference mode")
     per_mode: list[Annotated[Real, Field(ge=0, lt=1)]] = Field(
-        [], max_length=10_000, description="ratios of the first elastic modes, in order")
+        [], max_length=10_000, description="ratios by rank: the first elastic modes in "
+                                           "ascending frequency at each pose (needs by: rank)")
+    by: Literal["rank"] | None = Field(None, description="'rank': per_mode is asked for")
     rayleigh: RayleighCoefficients | RayleighFromRatios | None = None
     joints: dict[str, DamperSpec] = Field(
         {}, max_length=10_000, description="dampers by joint or carriage name")
