@@ -19,7 +19,7 @@ import numpy as np
 if TYPE_CHECKING:
     import scipy.sparse as sp
 
-from .bodies import BUILDERS, NODE_TOLERANCE, BeamPart, Part
+from .bodies import BUILDERS, NODE_TOLERANCE, BeamPart, ModalPart, Part
 from .memo import PlacementMemo
 from .model.core import (
     GROUND,
@@ -212,6 +212,26 @@ class Structure:
         from .mechanism import static_constraint_rows
 
         return static_constraint_rows(self)
+
+    @cached_property
+    def motion_groups(self) -> np.ndarray:
+        """(n_dof,) labels: DOF with one label are the same motion component (one unit) of
+        the nodes of one body — a beam's, a modal body's interface nodes' — or of one
+        beam's bubbles; every other DOF (a rigid body's, a modal coordinate) has its own.
+        Columns of one group can be compared by size: shape-function weights."""
+        out = np.arange(self.n_dof)
+        for part in self.parts.values():
+            if isinstance(part, BeamPart):
+                nodes = np.arange(part.start, part.start + 6 * len(part.nodes))
+                out[nodes] = part.start + (nodes - part.start) % 6
+                for s in part.slots:
+                    out[s.dofs] = part.start + 6 + np.arange(6)
+            elif isinstance(part, ModalPart):
+                d = part.reduced.dofs_per_node
+                nodes = np.arange(part.start, part.start + d * len(part.nodes))
+                out[nodes] = part.start + (nodes - part.start) % d
+        out.flags.writeable = False
+        return out
 
     @property
     def bubble_dofs(self) -> np.ndarray:

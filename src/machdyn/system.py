@@ -243,18 +243,35 @@ class Elimination:
 
 
 def _preference(cons: list[Constraint], structure: Structure) -> list[int]:
-    """Slave preference: each joint's second body's DOF, then its first body's; nodes before
-    bubbles (a bubble vanishes on a node, so it is a poor slave)."""
+    """Slave preference: each joint's second body's DOF, then its first body's; the nodes
+    and bodies of every joint of the cluster before any bubble (a bubble vanishes on a node,
+    so it is a poor slave: a weld next to a node taken by its bubble before the welded
+    body's own DOF would put the inverse of a near-zero bubble into ``T``)."""
     bubbles = set(structure.bubble_dofs.tolist())
     order: list[int] = []
     seen: set[int] = set()
     for c in cons:
         for side in (c.side_b, c.side_a):
-            for d in sorted(side.tolist(), key=lambda d: (d in bubbles, d)):
+            for d in sorted(side.tolist()):
                 if d not in seen:
                     seen.add(d)
                     order.append(d)
-    return order
+    return sorted(order, key=lambda d: d in bubbles)  # stable: the joints' order stays
+
+
+def _units(norms: np.ndarray, groups: np.ndarray) -> np.ndarray:
+    """The unit each constraint column is measured in: the largest column of its motion
+    group (:attr:`Structure.motion_groups`: one component of one body's nodes). A node that
+    a weld sees through a shape function near zero (a point inside an element next to the
+    element's other node) then looks as weak as it is, 2e-8 of its neighbour's weight, not
+    as a unit column: taken as a slave it would put 1/2e-8 into ``T`` (issue 19). The
+    groups are of one unit, so the decision is scale-free; a column alone in its group (a
+    rigid body's DOF) is its own unit, as every column was before."""
+    _, inv = np.unique(groups, return_inverse=True)
+    unit = np.zeros(inv.max(initial=-1) + 1)
+    np.maximum.at(unit, inv, norms)
+    unit = unit[inv]
+    return np.where(unit > 0, unit, 1.0)
 
 
 def eliminate(cons: list[Constraint], structure: Structure) -> Elimination:
@@ -271,7 +288,7 @@ def eliminate(cons: list[Constraint], structure: Structure) -> Elimination:
     # a column is a candidate slave only if it is not round-off of a shape function that
     # vanishes there (weights are geometric: O(1) for a point's own node)
     usable = norms > RANK_TOLERANCE * norms.max(initial=0.0)
-    scaled = np.where(usable, cmat / np.where(norms > 0, norms, 1.0), 0.0)
+    scaled = np.where(usable, cmat / _units(norms, structure.motion_groups[dofs]), 0.0)
     sv = np.linalg.svd(scaled, compute_uv=False)
     rank = int(np.sum(sv > RANK_TOLERANCE * sv[0])) if sv.size and sv[0] > 0 else 0
     chosen: list[int] = []
