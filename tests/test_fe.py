@@ -414,7 +414,7 @@ def test_patches_by_radius_and_their_errors():
         fe.coupling.patch_nodes(mesh, fe.Interface("far", (5, 5, 5), fe.Patch(radius=0.01)))
     line = [i for i in mesh.node_set("z1") if np.isclose(mesh.points[i, 1], 0.05)]
     with pytest.raises(ModelError, match="span a plane"):
-        fe.coupling.patch_nodes(mesh, fe.Interface("l", (0, 0, 0), fe.Patch(nodes=line)))
+        fe.coupling.patch_nodes(mesh, fe.Interface("l", (0, 0, 0), fe.Patch(indices=line)))
     with pytest.raises(ModelError, match="no node set"):
         fe.coupling.patch_nodes(mesh, fe.Interface("x", (0, 0, 0), fe.Patch(node_set="no")))
     both = [fe.Interface("a", (0, 0.05, 0.05), fe.Patch(node_set="x0"), kind="rigid"),

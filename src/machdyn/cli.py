@@ -310,13 +310,14 @@ def _model(path: str | None):
 
 
 def cmd_check(args) -> int:
-    from .analysis.check import check_poses, end_poses
+    from .analysis.check import check_poses, end_poses, modal_bodies
 
     model, found = _model(args.model)
     structure = prepare(model)
     info = model_summary(model, structure)
     poses = check_poses(model, structure)
     info["warnings"] = found
+    info["modal_bodies"] = modal_bodies(model)
     info["poses_checked"] = end_poses(model)[1]
     info["poses"] = poses
     if args.json:
@@ -345,6 +346,30 @@ def cmd_check(args) -> int:
         t.add_row(escape(a["name"]), a.get("type", "linear"), escape(", ".join(a["moves"])),
                   escape(a["on"]), lo, hi)
     con.print(t)
+    for mb in info["modal_bodies"]:
+        # shown to 1 nm and 1e-9 of the largest inertia (the JSON has every digit)
+        c = [round(v, 9) + 0.0 for v in mb["centre_m"]]
+        inertia = np.asarray(mb["inertia_kg_m2"])
+        scale = float(np.abs(inertia).max()) or 1.0
+        inertia = np.round(inertia / scale, 9) * scale + 0.0
+        con.print(f"modal body [bold]{escape(mb['name'])}[/bold]: {mb['mass_kg']:.6g} kg, "
+                  f"centre of mass ({c[0]:.6g}, {c[1]:.6g}, {c[2]:.6g}) m, "
+                  f"{mb['interface_nodes']} interface points, {mb['modal_coordinates']} "
+                  "modal coordinates")
+        con.print("  inertia about the centre of mass, global axes (kg m^2): "
+                  + "; ".join(" ".join(f"{v:.6g}" for v in row) for row in inertia))
+        if not mb["patches"]:
+            con.print("  interface patches: those of the FE program that reduced it")
+            continue
+        t = Table("interface", "kind", "nodes", "taken from", "radius (m)", "area (m^2)",
+                  title=f"interface patches of {escape(mb['name'])}")
+        for p in mb["patches"]:
+            of = (f"{p['node_set']} ({p['set_nodes']} nodes)" if p["set_nodes"] is not None
+                  else p["node_set"])
+            t.add_row(escape(p["name"]), p["kind"], str(p["nodes"]), escape(of),
+                      "-" if p["radius_m"] is None else f"{p['radius_m']:.6g}",
+                      f"{p['area_m2']:.4g}")
+        con.print(t)
     con.print(f"degrees of freedom: {info['dof']}")
     how = {"combinations": "every combination of the axes' ends",
            "each axis": "each axis at both ends, the others at home",

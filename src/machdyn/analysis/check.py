@@ -70,3 +70,28 @@ def check_poses(model: Model, structure: Structure | None = None,
             entry["problems"].append(str(exc))
         report.append(entry)
     return report
+
+
+def modal_bodies(model: Model) -> list[dict]:
+    """What each modal body is, as plain data in SI units: ``name``, ``source``, ``mass_kg``,
+    ``centre_m`` (centre of mass at the home pose), ``inertia_kg_m2`` (3 x 3, about the
+    centre, global axes), ``interface_nodes``, ``modal_coordinates``, and for a body that
+    machdyn reduced from a mesh ``patches``: what each interface point took
+    (:func:`machdyn.fe.coupling.patch_summary`: ``kind``, ``nodes`` (count), ``node_set``
+    and ``set_nodes``, ``radius_m``, ``area_m2``) with its point ``at_m``; an imported
+    body's patches are its FE program's and are not known (empty list)."""
+    from ..model.core import ModalBody
+
+    out = []
+    for b in model.bodies:
+        if not isinstance(b, ModalBody):
+            continue
+        r = b.reduced
+        patches = [dict(p, at_m=[float(v) for v in x])
+                   for p, x in zip(getattr(r, "patches", ()) or (), r.nodes)]
+        out.append({"name": b.name, "source": str(r.source), "mass_kg": float(r.mass),
+                    "centre_m": [float(v) for v in r.centre],
+                    "inertia_kg_m2": [[float(v) for v in row] for row in r.inertia],
+                    "interface_nodes": len(r.nodes), "modal_coordinates": int(r.n_modes),
+                    "patches": patches})
+    return out

@@ -17,7 +17,15 @@ Modules: ``shapes`` (element types), ``mesh`` (reading, checks, gmsh meshes), ``
 """
 
 from .cache import REDUCTION_VERSION, cache_folder
-from .coupling import DISTRIBUTING, RIGID, CoupledSystem, Interface, Patch, couple
+from .coupling import (
+    DISTRIBUTING,
+    RIGID,
+    CoupledSystem,
+    Interface,
+    Patch,
+    PatchError,
+    couple,
+)
 from .craig_bampton import CraigBampton, craig_bampton
 from .elasticity import STEEL, Material, RigidProperties, mass, rigid_properties, stiffness
 from .mesh import SolidMesh, box_mesh, column_mesh, make_mesh, read_mesh
@@ -26,7 +34,7 @@ from .shapes import ELEMENTS
 
 __all__ = [
     "DISTRIBUTING", "ELEMENTS", "REDUCTION_VERSION", "RIGID", "STEEL", "CoupledSystem",
-    "CraigBampton", "Interface", "Material", "Patch", "Reduction", "RigidProperties",
+    "CraigBampton", "Interface", "Material", "Patch", "PatchError", "Reduction", "RigidProperties",
     "SolidMesh", "box_mesh", "cache_folder", "column_mesh", "couple", "craig_bampton",
     "make_mesh", "mass", "read_mesh", "reduce_mesh", "reduce_solid", "rigid_properties",
     "stiffness",

@@ -116,7 +116,7 @@ def store(folder: Path, key: str, body: ReducedBody, inputs: dict) -> Path | Non
     data = buf.getvalue()
     meta = {"key": key, "version": REDUCTION_VERSION, "npz_sha256": hashlib.sha256(data)
             .hexdigest(), "node_sets": list(body.node_sets), "source": body.source,
-            "inputs": inputs}
+            "patches": [dict(p) for p in body.patches], "inputs": inputs}
     npz = folder / f"{key}.npz"
     try:
         folder.mkdir(parents=True, exist_ok=True)
@@ -148,7 +148,8 @@ def load(folder: Path, key: str) -> ReducedBody | None:
             M=a["M"], mass=float(a["mass"]), centre=a["centre"], inertia=a["inertia"],
             node_sets={n: tuple(int(i) for i in a[f"set{i}"]) for i, n in enumerate(names)},
             modal_damping=a.get("modal_damping"), surface=surface,
-            source=f"{meta['source']} (cached in {npz})")
+            source=f"{meta['source']} (cached in {npz})",
+            patches=tuple(dict(p) for p in meta.get("patches", [])))
         check_reduced(body, where=str(npz))
     except (OSError, ValueError, KeyError, TypeError, EOFError, MachdynError):
         return None

@@ -53,34 +53,62 @@ WEIGHTS = ("area", "volume", "uniform")
 COLLINEAR_TOLERANCE = 1e-6
 
 
+class PatchError(ModelError):
+    """A patch that cannot be taken as given; ``interface`` names its interface (the model
+    file's loader points at that interface's line)."""
+
+    def __init__(self, message: str, interface: str):
+        super().__init__(message)
+        self.interface = interface
+
+
 @dataclass(frozen=True)
 class Patch:
     """Which mesh nodes an interface point is tied to.
 
-    ``nodes``: explicit mesh node indices (0-based), alone. Otherwise the nodes of the node
-    set / physical group ``node_set`` (default: every node on the boundary surface), and of
-    those, with ``radius`` (m), the ones within ``radius`` of the interface point.
+    ``nodes``: node ids as the mesh file numbers them (Abaqus ``*NODE`` labels, Gmsh node
+    tags; :attr:`SolidMesh.node_ids`), alone; ``indices``: 0-based indices into the mesh's
+    points (meshio's order), alone. Otherwise the nodes of the node set / physical group
+    ``node_set`` (default: every node on the boundary surface), and of those, with
+    ``radius`` (m), the ones within ``radius`` of the interface point. ``whole_set`` (with
+    ``node_set`` and ``radius``): the radius must take every node of the set, else
+    :class:`PatchError` (a clamp that would hold only part of a face).
     """
 
     nodes: tuple[int, ...] | None = None
     radius: float | None = None
     node_set: str | None = None
+    indices: tuple[int, ...] | None = None
+    whole_set: bool = False
 
     def __post_init__(self):
-        if self.nodes is not None:
-            if self.radius is not None or self.node_set is not None:
-                raise ModelError("Patch: give nodes alone, or node_set and/or radius")
-            object.__setattr__(self, "nodes", tuple(int(i) for i in self.nodes))
-            if not self.nodes:
-                raise ModelError("Patch: nodes is empty")
-        elif self.radius is None and self.node_set is None:
-            raise ModelError("Patch: give nodes, node_set or radius")
+        for name in ("nodes", "indices"):
+            given = getattr(self, name)
+            if given is None:
+                continue
+            other = "indices" if name == "nodes" else "nodes"
+            if (self.radius is not None or self.node_set is not None
+                    or getattr(self, other) is not None):
+                raise ModelError(f"Patch: give {name} alone, or node_set and/or radius")
+            try:
+                values = tuple(int(i) for i in given)
+            except (TypeError, ValueError):
+                raise ModelError(f"Patch: {name} must be whole numbers, got {given!r}") from None
+            if any(v != i for v, i in zip(values, given)):
+                raise ModelError(f"Patch: {name} must be whole numbers, got {given!r}")
+            object.__setattr__(self, name, values)
+            if not values:
+                raise ModelError(f"Patch: {name} is empty")
+        if (self.nodes is None and self.indices is None and self.radius is None
+                and self.node_set is None):
+            raise ModelError("Patch: give nodes (ids), indices, node_set or radius")
         if self.radius is not None:
             r = float(self.radius)
             if not (math.isfinite(r) and r > 0):
                 raise ModelError(f"Patch: radius must be a finite number > 0 (m), got "
                                  f"{self.radius!r}")
             object.__setattr__(self, "radius", r)
+        object.__setattr__(self, "whole_set", bool(self.whole_set))
 
 
 @dataclass(frozen=True)
@@ -125,28 +153,87 @@ class Interface:
 
 def patch_nodes(mesh: SolidMesh, interface: Interface) -> np.ndarray:
     """Sorted mesh node indices of ``interface``'s patch (see :class:`Patch`); raises
-    ModelError if it is empty or its nodes do not span a plane (they could not hold the
-    point's rotations)."""
+    :class:`PatchError` if a node id does not exist, if it is empty, if ``whole_set`` and
+    the radius misses part of the set, or if its nodes do not span a plane (they could not
+    hold the point's rotations)."""
     spec = interface.patch
     where = f"{mesh.source}: interface {interface.name!r}"
-    if spec.nodes is not None:
-        nodes = np.unique(np.asarray(spec.nodes, dtype=np.int64))
+
+    def fail(text: str):
+        return PatchError(f"{where}: {text}", interface.name)
+
+    if spec.indices is not None:
+        nodes = np.unique(np.asarray(spec.indices, dtype=np.int64))
         if nodes.min() < 0 or nodes.max() >= mesh.n_nodes:
-            raise ModelError(f"{where}: patch node indices must lie in 0..{mesh.n_nodes - 1}")
+            bad = nodes[(nodes < 0) | (nodes >= mesh.n_nodes)]
+            raise fail(f"patch indices must lie in 0..{mesh.n_nodes - 1} (0-based); "
+                       f"{_listed(bad)} do not")
+    elif spec.nodes is not None:
+        if mesh.node_ids is None:
+            raise fail("the mesh carries no node ids (it was made from arrays, or read "
+                       "from a format whose ids machdyn does not read: see "
+                       "docs/modal-bodies.md); give Patch(indices=...) (0-based) or a "
+                       "node set")
+        ids = np.unique(np.asarray(spec.nodes, dtype=np.int64))
+        order = np.argsort(mesh.node_ids, kind="stable")
+        pos = np.searchsorted(mesh.node_ids, ids, sorter=order)
+        pos = np.minimum(pos, len(order) - 1)
+        found = mesh.node_ids[order[pos]] == ids
+        if not found.all():
+            raise fail(f"no node with id {_listed(ids[~found])} in the mesh (its ids run "
+                       f"{int(mesh.node_ids.min())}..{int(mesh.node_ids.max())}; a node "
+                       "that no volume element uses is dropped); Patch(nodes=...) takes "
+                       "the mesh file's node ids, Patch(indices=...) 0-based indices")
+        nodes = np.sort(order[pos])
     else:
-        nodes = mesh.node_set(spec.node_set) if spec.node_set else mesh.surface_nodes
+        try:
+            pool = mesh.node_set(spec.node_set) if spec.node_set else mesh.surface_nodes
+        except ModelError as exc:
+            raise PatchError(f"interface {interface.name!r}: {exc.message}",
+                             interface.name) from None
+        nodes = pool
         if spec.radius is not None:
-            d = np.linalg.norm(mesh.points[nodes] - np.asarray(interface.point), axis=1)
-            nodes = nodes[d <= spec.radius * (1 + 1e-9)]
+            d = np.linalg.norm(mesh.points[pool] - np.asarray(interface.point), axis=1)
+            nodes = pool[d <= spec.radius * (1 + 1e-9)]
+            if spec.whole_set and spec.node_set and 0 < len(nodes) < len(pool):
+                raise fail(f"radius {spec.radius:.6g} m takes {len(nodes)} of the "
+                           f"{len(pool)} nodes of node set {spec.node_set!r}; a patch "
+                           "that holds the body (a clamp, weld or support) takes its whole "
+                           f"set: give a radius of at least {d.max():.6g} m (the farthest "
+                           "node of the set) or none, or name the part to hold as a node "
+                           "set of its own")
     if len(nodes) == 0:
-        raise ModelError(f"{where}: the patch holds no mesh node (radius too small, or the "
-                         "point is not on the surface?)")
+        raise fail("the patch holds no mesh node (radius too small, or the point is not "
+                   "on the surface?)")
     x = mesh.points[nodes]
     s = np.linalg.svd(x - x.mean(axis=0), compute_uv=False) if len(nodes) >= 3 else [1, 0]
     if len(nodes) < 3 or s[1] <= COLLINEAR_TOLERANCE * s[0]:
-        raise ModelError(f"{where}: the patch's {len(nodes)} nodes do not span a plane (a "
-                         "patch needs at least three nodes not on one line)")
+        raise fail(f"the patch's {len(nodes)} nodes do not span a plane (a patch needs at "
+                   "least three nodes not on one line)")
     return nodes
+
+
+def _listed(values, most: int = 5) -> str:
+    values = [int(v) for v in values]
+    text = ", ".join(map(str, values[:most]))
+    return text + (f" and {len(values) - most} more" if len(values) > most else "")
+
+
+def patch_summary(mesh: SolidMesh, interface: Interface, nodes: np.ndarray) -> dict:
+    """What an interface's patch took, as plain data: ``name``, ``kind``, ``weights``,
+    ``nodes`` (count), ``node_set`` (the set it was taken from, or None), ``set_nodes``
+    (that set's node count, or the surface's), ``radius_m`` and ``area_m2`` (the patch's
+    share of the boundary area; 0 for nodes inside the solid)."""
+    spec = interface.patch
+    if spec.nodes is not None or spec.indices is not None:
+        pool, of = None, ("node ids" if spec.nodes is not None else "node indices")
+    else:
+        of = spec.node_set or "surface"
+        pool = len(mesh.node_set(spec.node_set) if spec.node_set else mesh.surface_nodes)
+    return {"name": interface.name, "kind": interface.kind,
+            "weights": interface.weights if interface.kind == DISTRIBUTING else None,
+            "nodes": int(len(nodes)), "node_set": of, "set_nodes": pool,
+            "radius_m": spec.radius, "area_m2": float(mesh.nodal_areas[nodes].sum())}
 
 
 def rigid_rows(points: np.ndarray, point) -> np.ndarray:

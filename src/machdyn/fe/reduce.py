@@ -20,7 +20,7 @@ import numpy as np
 from ..errors import ModelError
 from ..reduced import ReducedBody, check_reduced
 from . import cache as _cache
-from .coupling import CoupledSystem, Interface, couple
+from .coupling import CoupledSystem, Interface, couple, patch_nodes, patch_summary
 from .craig_bampton import CraigBampton, craig_bampton
 from .elasticity import Material, mass, rigid_properties, stiffness
 from .mesh import SolidMesh, read_mesh
@@ -80,6 +80,9 @@ def reduce_mesh(mesh: SolidMesh, material, interfaces: Sequence[Interface],
     interfaces, sets = _check_inputs(interfaces, node_sets)
     material = as_material(material)
     steps = steps or Steps()
+    # every patch is taken (and refused) before the work starts
+    taken = [patch_nodes(mesh, itf) for itf in interfaces]
+    patches = tuple(patch_summary(mesh, itf, nodes) for itf, nodes in zip(interfaces, taken))
     steps.step("assemble stiffness and mass")
     k, m = stiffness(mesh, material), mass(mesh, material)
     steps.step("couple interface points")
@@ -94,7 +97,7 @@ def reduce_mesh(mesh: SolidMesh, material, interfaces: Sequence[Interface],
     body = ReducedBody(
         nodes=points, node_ids=tuple(range(1, len(interfaces) + 1)), dofs_per_node=6,
         n_modes=cb.n_modes, K=cb.K, M=cb.M, mass=rigid.mass, centre=rigid.centre,
-        inertia=rigid.inertia, node_sets=sets, surface=mesh.surface(),
+        inertia=rigid.inertia, node_sets=sets, surface=mesh.surface(), patches=patches,
         source=f"{mesh.source} (Craig-Bampton: {len(interfaces)} interface points, "
                f"{cb.n_modes - cb.n_corrections} fixed-interface modes"
                + (f", {cb.n_corrections} inertia corrections)" if cb.n_corrections else ")"))
@@ -110,7 +113,9 @@ def cache_inputs(mesh_digest: str, material: Material, interfaces, node_sets, n_
         "material": [float(material.E), float(material.nu), float(material.density)],
         "interfaces": [[i.name, list(i.point), i.kind, i.weights,
                         None if i.patch.nodes is None else list(i.patch.nodes),
-                        i.patch.radius, i.patch.node_set] for i in interfaces],
+                        i.patch.radius, i.patch.node_set,
+                        None if i.patch.indices is None else list(i.patch.indices),
+                        i.patch.whole_set] for i in interfaces],
         "node_sets": {k: list(v) for k, v in node_sets.items()},
         "n_modes": None if n_modes is None else int(n_modes),
         "fmax": None if fmax is None else float(fmax),
@@ -147,7 +152,8 @@ def reduce_solid(mesh: SolidMesh | str | Path, material,
     if folder is not None:
         if isinstance(mesh, SolidMesh):
             mesh_key = _cache.digest({"cell_type": mesh.cell_type, "points": mesh.points,
-                                      "cells": mesh.cells, "sets": dict(mesh.node_sets)})
+                                      "cells": mesh.cells, "sets": dict(mesh.node_sets),
+                                      "ids": mesh.node_ids})
         else:
             path = Path(mesh)
             if not path.is_file():

@@ -479,6 +479,8 @@ def build(spec: s.ModelSpec, source: str = "<python>", lines: dict | None = None
 
     ``lines`` (field path -> line in the file) is kept in ``Model.lines`` for messages."""
     _dof_limit(spec)
+    _modal_rails(spec)
+    held = held_interfaces(spec)
     materials = built_materials(spec)
     sections: dict = {}
 
@@ -511,7 +513,7 @@ def build(spec: s.ModelSpec, source: str = "<python>", lines: dict | None = None
         elif isinstance(b, s.PointMassSpec):
             bodies.append(RigidBody(name, b.mass, b.at, NO_INERTIA))
         elif isinstance(b, s.ModalSpec):
-            bodies.append(ModalBody(name, _modal(b, materials, source, p)))
+            bodies.append(ModalBody(name, _modal(b, materials, source, p, held.get(name))))
         else:
             length = float(np.linalg.norm(np.subtract(b.end, b.start)))
             if length <= 1e-9 * max(1.0, *map(abs, b.start + b.end)):
@@ -710,8 +712,48 @@ def _damping(spec, axes: dict | None = None) -> Damping:
                    modes=tuple(modes))
 
 
-def _modal(spec, materials: dict, source: str, path: tuple):
-    """The reduced body of a modal body: its bundle, or its mesh reduced (and cached)."""
+def _modal_rails(spec: s.ModelSpec) -> None:
+    """Refuse a linear guide whose rail body is a modal body and that names no rail: its
+    carriages would each couple to whichever interface point is nearest, jumping from one
+    to the next as the axis moves."""
+    for k, j in enumerate(spec.joints):
+        rail = spec.bodies.get(j.rail_body) if isinstance(j, s.GuideSpec) else None
+        if isinstance(rail, s.ModalSpec) and j.rail_nodes is None:
+            sets = (f"its node sets: {sorted(rail.node_sets) or 'none'}" if rail.mesh is not None
+                    else "a node set of its bundle")
+            raise ModelError(f"rail_body {j.rail_body!r} is a modal body: name the node set "
+                             "of its interface points along the rail with rail_nodes "
+                             f"({sets}); without one each carriage would couple to whichever "
+                             "interface point is nearest, jumping from one to the next as the "
+                             "axis moves", ("joints", k, "rail_nodes"))
+
+
+def held_interfaces(spec: s.ModelSpec) -> dict[str, dict[str, str]]:
+    """For each modal body given by a mesh, the interfaces that a fixed joint or a spring
+    holds (the clamps, welds and supports): body -> {interface: the joint in words}. A
+    joint holds the interface nearest its point ``at``, the one it attaches to
+    (:class:`machdyn.bodies.ModalPart`)."""
+    meshed = {n: b for n, b in spec.bodies.items()
+              if isinstance(b, s.ModalSpec) and b.mesh is not None and b.interfaces}
+    out: dict[str, dict[str, str]] = {}
+    for j in spec.joints:
+        if not isinstance(j, (s.FixedSpec, s.SpringSpec)):
+            continue
+        for body in dict.fromkeys(j.bodies):
+            b = meshed.get(body)
+            if b is None:
+                continue
+            names = list(b.interfaces)
+            at = np.array([b.interfaces[n].at for n in names], float)
+            near = names[int(np.argmin(np.linalg.norm(at - np.asarray(j.at, float), axis=1)))]
+            what = "fixed joint" if isinstance(j, s.FixedSpec) else "spring"
+            out.setdefault(body, {}).setdefault(near, f"{what} {j.name!r}")
+    return out
+
+
+def _modal(spec, materials: dict, source: str, path: tuple, held: dict | None = None):
+    """The reduced body of a modal body: its bundle, or its mesh reduced (and cached);
+    ``held``: its interfaces that joints hold (:func:`held_interfaces`)."""
     if (spec.bundle is None) == (spec.mesh is None):
         raise ModelError("give exactly one of 'bundle' (reduced matrices) or 'mesh' (a "
                          "solid that machdyn reduces)", path)
@@ -726,7 +768,7 @@ def _modal(spec, materials: dict, source: str, path: tuple):
         return _reduced(spec.bundle, source, path + ("bundle",))
     from .. import fe
 
-    material, interfaces, sets = solid_inputs(spec, materials, path)
+    material, interfaces, sets = solid_inputs(spec, materials, path, held)
     try:
         if isinstance(spec.mesh, s.MeshFileSpec):
             base = Path(source).parent if Path(source).is_file() else Path.cwd()
@@ -734,15 +776,20 @@ def _modal(spec, materials: dict, source: str, path: tuple):
             mesh_path = mesh_path if mesh_path.is_absolute() else base / mesh_path
             return fe.reduce_solid(mesh_path, material, interfaces, n_modes=spec.modes,
                                    node_sets=sets, inertia=spec.corrections == "inertia")
-        return _generated(spec, material, interfaces, sets)
+        return _generated(spec, material, interfaces, sets, path)
+    except fe.PatchError as exc:
+        raise ModelError(exc.message, path + ("interfaces", exc.interface)) from None
     except ModelError as exc:
-        raise ModelError(exc.message, path + ("mesh",)) from None
+        raise ModelError(exc.message, exc.path or path + ("mesh",)) from None
 
 
-def solid_inputs(spec: s.ModalSpec, materials: dict, path: tuple = ()):
+def solid_inputs(spec: s.ModalSpec, materials: dict, path: tuple = (),
+                 held: dict | None = None):
     """``(fe.Material, [fe.Interface], {node set: [interface names]})`` of a modal body
     given by a mesh, as the loader reduces it; ``materials`` are the file's materials
-    (built, :mod:`machdyn.sections`)."""
+    (built, :mod:`machdyn.sections`); ``held`` the interfaces that a fixed joint or a spring
+    holds (:func:`held_interfaces`): these need their ``kind`` and, with ``on`` and
+    ``radius``, a radius that takes the whole set."""
     from .. import fe
 
     if spec.material is None:
@@ -752,8 +799,32 @@ def solid_inputs(spec: s.ModalSpec, materials: dict, path: tuple = ()):
     if not spec.interfaces:
         raise ModelError("a mesh needs 'interfaces': the points where joints attach",
                          path + ("interfaces",))
-    interfaces = [fe.Interface(n, i.at, fe.Patch(radius=i.radius, node_set=i.on), i.kind)
-                  for n, i in spec.interfaces.items()]
+    held = held or {}
+    interfaces = []
+    for n, i in spec.interfaces.items():
+        at = path + ("interfaces", n)
+        kind = i.kind
+        if kind is None:
+            if n in held:
+                raise ModelError(
+                    f"{held[n]} holds this interface: say how its patch is held, with "
+                    "kind: rigid (every node of the patch moves with the point: the face is "
+                    "clamped, as a clamp, weld or bolted foot is usually modelled) or kind: "
+                    "distributing (only the patch's weighted mean motion is held and the face "
+                    "may warp under it, which holds the body less stiffly)", at)
+            kind = fe.DISTRIBUTING
+        if i.nodes is not None:
+            if i.radius is not None or i.on is not None:
+                raise ModelError("give nodes (ids of the mesh file) alone, or on and/or "
+                                 "radius", at + ("nodes",))
+            patch = fe.Patch(nodes=i.nodes)
+        elif i.radius is None and i.on is None:
+            raise ModelError("say which mesh nodes the point is tied to: on (a node set of "
+                             "the mesh), radius (m; the surface nodes within it, of that set "
+                             "if on is given) or nodes (ids of the mesh file)", at)
+        else:
+            patch = fe.Patch(radius=i.radius, node_set=i.on, whole_set=n in held)
+        interfaces.append(fe.Interface(n, i.at, patch, kind))
     for set_name, members in spec.node_sets.items():
         for m in members:
             if m not in spec.interfaces:
@@ -762,12 +833,42 @@ def solid_inputs(spec: s.ModalSpec, materials: dict, path: tuple = ()):
     return material, interfaces, {k: list(v) for k, v in spec.node_sets.items()}
 
 
-def _generated(spec, material, interfaces, sets):
+def _generated(spec, material, interfaces, sets, path: tuple = ()):
     """A gmsh-generated solid, reduced once: the cache key is the generator's parameters
-    with the reduction's inputs, so a second run neither meshes nor reduces."""
+    with the reduction's inputs, so a second run neither meshes nor reduces. Its lengths
+    and the size of its mesh (estimated from the element size) are checked against the
+    limits before gmsh starts; meshing and reduction show a progress bar on a terminal."""
     from .. import fe
     from ..fe import cache
+    from ..fe import mesh as fe_mesh
+    from ..fe.progress import steps as _steps
     from ..fe.reduce import cache_inputs
+
+    m, where = spec.mesh, path + ("mesh",)
+    lo, hi = fe_mesh.MIN_GENERATED_LENGTH, fe_mesh.MAX_GENERATED_LENGTH
+    for name in ("width", "depth", "height", "wall", "element_size"):
+        v = getattr(m, name)
+        if not lo <= v <= hi:
+            raise ModelError(f"{v:.6g} m lies outside {lo:g} ... {hi:g} m, the lengths of a "
+                             f"generated mesh (gmsh's tolerances are absolute; {_LIMITS})",
+                             where + (name,))
+    for k, v in enumerate(m.origin):
+        if abs(v) > hi:
+            raise ModelError(f"{v:.6g} m lies beyond ±{hi:g} m, the coordinates of a "
+                             f"generated mesh ({_LIMITS})", where + ("origin", k))
+    if not 2 * m.wall < min(m.width, m.depth):
+        raise ModelError(f"the walls ({m.wall:g} m) must be thinner than half the width and "
+                         f"depth ({min(m.width, m.depth) / 2:g} m)", where + ("wall",))
+    for k, z in enumerate(m.ribs):
+        if not (m.wall / 2 <= z <= m.height - m.wall / 2):
+            raise ModelError(f"a diaphragm at {z:g} m lies outside the column's height "
+                             f"(0 ... {m.height:g} m, less half the wall)", where + ("ribs", k))
+    try:
+        fe_mesh.mesh_size_limit(*fe_mesh.column_estimate(
+            m.width, m.depth, m.height, m.wall, m.element_size, m.order, m.ribs),
+            "the generated column", estimated=True)
+    except ModelError as exc:
+        raise ModelError(exc.message, where + ("element_size",)) from None
 
     params = spec.mesh.model_dump(exclude={"generate"})
     params["ribs"] = list(params["ribs"])
@@ -781,9 +882,12 @@ def _generated(spec, material, interfaces, sets):
         hit = cache.load(folder, key)
         if hit is not None:
             return hit
-    mesh = fe.column_mesh(**params)
-    body = fe.reduce_mesh(mesh, material, interfaces, n_modes=spec.modes,
-                          node_sets=sets, inertia=inertia).body
+    with _steps(9 if inertia else 8, "meshing and reducing") as st:
+        st.step("mesh (gmsh)")
+        mesh = fe.column_mesh(**params)
+        body = fe.reduce_mesh(mesh, material, interfaces, n_modes=spec.modes,
+                              node_sets=sets, inertia=inertia, steps=st).body
+        st.step("store")
     if folder is not None:
         cache.store(folder, key, body, inputs)
     return body

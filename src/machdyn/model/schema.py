@@ -246,13 +246,26 @@ MeshSpec = Annotated[Union[Annotated[ColumnMeshSpec, Tag("generate")],
                                    "generate" in v else "file")]
 
 
+#: node ids of one interface's patch (a mesh holds at most 100,000 nodes,
+#: machdyn.fe.mesh.MAX_MESH_NODES)
+MAX_PATCH_NODES = 100_000
+
+
 class InterfaceSpec(Strict):
-    """A six-DOF interface point of a modal body, tied to the mesh's surface near it."""
+    """A six-DOF interface point of a modal body, tied to a patch of mesh nodes: a node set
+    of the mesh (``on``), the surface nodes within ``radius`` of the point (of that set, if
+    given), or the nodes with the mesh file's ids ``nodes``."""
 
     at: Vec3 = Field(description="position at the home pose (m)")
-    radius: Positive = Field(description="the surface nodes within this distance (m)")
+    radius: Positive | None = Field(None, description="the surface nodes within this "
+                                                      "distance (m)")
     on: str | None = Field(None, description="only nodes of this node set of the mesh")
-    kind: Literal["distributing", "rigid"] = "distributing"
+    nodes: Annotated[list[Count], _at_most(MAX_PATCH_NODES, "node ids in one patch")] | None = (
+        Field(None, min_length=1, description="the patch's nodes by their ids in the mesh "
+                                              "file, alone"))
+    kind: Literal["distributing", "rigid"] | None = Field(
+        None, description="distributing (default) or rigid; required where a fixed joint or "
+                          "a spring holds the interface")
 
 
 class ModalSpec(Strict):
