@@ -96,7 +96,12 @@ def craig_bampton(k, m, boundary, n_modes):
     b = np.asarray(boundary)
     i = np.setdiff1d(np.arange(n), b)
     psi = -np.linalg.solve(k[np.ix_(i, i)], k[np.ix_(i, b)])
-    lam, phi = la.eigh(k[np.ix_(i, i)], m[np.ix_(i, i)], subset_by_index=[0, n_modes - 1])
+    lam, phi = la.eigh(k[np.ix_(i, i)], m[np.ix_(i, i)])
+    # keep a cluster of repeated modes whole, as machdyn does: a cut through it would keep
+    # a subspace that changes with round-off (the BLAS kernel)
+    while n_modes < lam.size and lam[n_modes] - lam[n_modes - 1] <= 1e-6 * lam[n_modes - 1]:
+        n_modes += 1
+    lam, phi = lam[:n_modes], phi[:, :n_modes]
     t = np.zeros((n, b.size + n_modes))
     t[b, np.arange(b.size)] = 1.0
     t[np.ix_(i, np.arange(b.size))] = psi
@@ -117,6 +122,7 @@ def modal_beam(name="col", length=1.0, n=40, every=4, n_modes=12, section=None,
     nodes_i = np.arange(0, n + 1, every)
     bdofs = np.concatenate([np.arange(6 * k, 6 * k + 6) for k in nodes_i])
     kr, mr = craig_bampton(st.K, st.M, bdofs, n_modes)
+    n_modes = kr.shape[0] - bdofs.size  # a cluster at the cut is kept whole
     x = st.parts[name].nodes[nodes_i]
     sec = b.section
     rho = b.material.density

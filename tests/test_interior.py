@@ -114,14 +114,14 @@ def test_exact_reference_tends_to_the_static_stiffness():
 
 # ---------------------------------------------------------------- whole models
 def _mode_plane(res, component=2, share=0.9):
-    """Frequencies of the modes whose kinetic energy is mostly translation ``component``."""
-    out = []
-    for f, phi in zip(res.frequency_hz, res.shapes.T):
-        nodes = phi[: (len(phi) // 6) * 6].reshape(-1, 6)
-        e = (nodes[:, :3] ** 2).sum(axis=0)
-        if e.sum() > 0 and e[component] / e.sum() > share:
-            out.append(f)
-    return np.array(out)
+    """Frequencies of the modes whose nodal translation is mostly along ``component``.
+    A mode with no translation worth the name (the body's roll about the beam axis: its
+    translations are round-off, 1e-12 of a bending mode's, pointing anywhere) belongs to
+    no plane: the share of round-off would decide it, and differ between BLAS kernels."""
+    nodes = res.shapes[: (res.shapes.shape[0] // 6) * 6].reshape(-1, 6, res.shapes.shape[1])
+    e = (nodes[:, :3] ** 2).sum(axis=0)            # (3, modes)
+    moves = e.sum(axis=0) > 1e-6 * e.sum(axis=0).max()
+    return res.frequency_hz[moves & (e[component] > share * e.sum(axis=0))]
 
 
 def cantilever_with_body(n, a, mass, inertia_y, *, remesh=False, rotary=False):
@@ -297,35 +297,49 @@ def test_spring_with_a_moment_arm_inside_an_element():
         machdyn.modes_at(model(True), n=12).frequency_hz, rel=1e-9)
 
 
-def moving_model():
-    base = carriage_model(1.0, 12)
-    axis = machdyn.Axis("X", (1, 0, 0), -0.9, 0.9, ("slide",))
-    return dataclasses.replace(base, axes=(axis,))
+def _one_sided_slopes(f, x0, d):
+    """Second-order one-sided difference quotients of ``f`` at ``x0`` from the left and
+    the right (error of order d^2 times the third derivative; round-off about 1e-15 f / d)."""
+    left = (3 * f(x0) - 4 * f(x0 - d) + f(x0 - 2 * d)) / (2 * d)
+    right = (-3 * f(x0) + 4 * f(x0 + d) - f(x0 + 2 * d)) / (2 * d)
+    return left, right
 
 
-def test_frequencies_and_slopes_continuous_across_an_element_boundary():
-    """Carriage c1 crosses the node at 5/6 m: the frequencies are continuous (steps of
-    1e-9 m change them by far less than steps of 1e-4 m) and their slope has no kink at
-    the node (one-sided slopes agree to 1e-4 of the slope; the older interpolation without
-    bubbles had kinks of order one)."""
-    st = machdyn.prepare(moving_model())
-    node = 5.0 / 6.0
-    x0 = node + 0.05 - 1.0
+def _moving_frequencies(elements):
+    base = carriage_model(1.0, elements)
+    st = machdyn.prepare(dataclasses.replace(
+        base, axes=(machdyn.Axis("X", (1, 0, 0), -0.9, 0.9, ("slide",)),)))
 
     def f(x):
         return machdyn.modal(machdyn.assemble(st, machdyn.place(st, {"X": x})),
                              n=8).frequency_hz
+    return f
 
-    tiny = np.abs(f(x0 + 1e-9) - f(x0 - 1e-9)) / f(x0)
-    assert tiny.max() < 1e-8
-    d = 1e-4
-    left = (f(x0) - f(x0 - d)) / d
-    right = (f(x0 + d) - f(x0)) / d
-    far_left = (f(x0 - d) - f(x0 - 2 * d)) / d
-    kink = np.abs(right - left)
-    curvature = np.abs(left - far_left)  # what the physics changes over one step
-    scale = np.abs(left) + 1e-9 * f(x0)
-    assert np.all(kink <= 10 * curvature + 1e-4 * scale), (kink, curvature, scale)
+
+def test_frequencies_and_slopes_continuous_across_an_element_boundary():
+    """Carriage c1 crosses the node at 5/6 m. The frequencies are continuous: a step of
+    1e-6 m either side changes them by the slope times the step (round-off aside). Their
+    slope has a small kink at the node, which is physics of the discretisation and not of
+    the coupling: the model is the beam split at the carriage, and which element is split
+    changes there. The kink is 4.7e-5 of the largest slope at 12 elements and falls as the
+    mesh is refined (1.5e-5 at 24); the older interpolation without bubbles had kinks of
+    order one. Differences are taken over 1e-3 m with second-order one-sided quotients,
+    so that they measure the slopes, not round-off."""
+    node = 5.0 / 6.0
+    x0 = node + 0.05 - 1.0
+    kinks = []
+    for elements in (12, 24):
+        f = _moving_frequencies(elements)
+        left, right = _one_sided_slopes(f, x0, 1e-3)
+        slope = np.abs(left).max()
+        kinks.append(np.abs(right - left).max() / slope)
+        if elements == 12:
+            step = 1e-6
+            jump = np.abs(f(x0 + step) - f(x0 - step))
+            assert np.all(jump <= 2 * step * np.maximum(np.abs(left), np.abs(right)) * 1.01
+                          + 1e-13 * f(x0)), jump
+    assert kinks[0] < 1e-4, kinks              # measured 4.7e-5
+    assert kinks[1] < 0.5 * kinks[0], kinks    # measured 1.5e-5: it converges
 
 
 def test_gantry_shipped_mesh_is_converged():

@@ -26,13 +26,16 @@ def test_craig_bampton_body_converges_to_the_beam_as_modes_are_added():
     _, beam = modal_beam(n=40)
     ref = machdyn.modes_at(clamped(beam, beam.name), n=6).frequency_hz
     errors = []
-    for k in (2, 6, 12, 24):
+    # the interior is ten equal segments, so its fixed-interface modes come in clusters of
+    # ten that a reduction keeps whole: 10, 20 and 30 modes
+    for k in (10, 20, 30):
         mb, _ = modal_beam(n=40, n_modes=k)
+        assert mb.reduced.n_modes == k
         f = machdyn.modes_at(clamped(mb, "col"), n=6).frequency_hz
         assert np.all(f >= ref * (1 - 1e-9))
         errors.append(np.max(f / ref - 1))
     assert np.all(np.diff(errors) < 0), errors
-    assert errors[-1] < 2e-4  # measured 1.2e-4 for the sixth mode
+    assert errors[-1] < 2e-6  # measured 8.5e-7 (10 modes 8.5e-4, 20 modes 1.8e-4)
 
 
 def test_rigid_body_properties_and_free_motions():

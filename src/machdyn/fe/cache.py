@@ -30,7 +30,7 @@ from ..reduced import ReducedBody, check_reduced
 
 #: The version of the reduction's numbers; part of every key (change it whenever a change
 #: of the code changes the reduced matrices).
-REDUCTION_VERSION = "fe-cb-2"
+REDUCTION_VERSION = "fe-cb-3"
 
 
 def cache_folder(cache: str | Path | bool | None = None) -> Path | None:

@@ -74,6 +74,9 @@ class CraigBampton:
         How many of the generalised coordinates came from inertia corrections (0 without
         them); with them ``frequency_hz`` and ``phi`` are the Ritz values and vectors of
         the fixed-interface problem in the span of the modes and the corrections.
+    note : str
+        Empty, or what the reduction kept beyond the request (a cluster of repeated
+        fixed-interface modes that the count would have cut is kept whole).
     """
 
     K: np.ndarray
@@ -83,6 +86,7 @@ class CraigBampton:
     psi: np.ndarray | None = None
     phi: np.ndarray | None = None
     n_corrections: int = 0
+    note: str = ""
 
     @property
     def n_modes(self) -> int:
@@ -101,7 +105,27 @@ def _factor(k_ii: sp.csc_matrix):
     return lu
 
 
+#: Fixed-interface eigenvalues closer than this (relative) are one cluster: a reduction keeps
+#: or drops a cluster whole. Repeated modes (segments of an interior that are equal by
+#: symmetry, two equal bending planes) differ only by round-off, so which of them a cut
+#: through the cluster keeps, and so the reduced body, would change with the BLAS kernel;
+#: the whole cluster spans one subspace whatever the kernel. 1e-6 is far above the
+#: eigensolvers' round-off (1e-12 here) and far below the spacing of distinct modes.
+CLUSTER = 1e-6
+
+
+def _cluster_end(lam: np.ndarray, last: int) -> int:
+    """The index after the cluster that holds ``lam[last]`` (``lam`` ascending)."""
+    end = last + 1
+    while end < lam.size and lam[end] - lam[end - 1] <= CLUSTER * abs(lam[end - 1]):
+        end += 1
+    return end
+
+
 def _normal_modes(k_ii, m_ii, lu, n_modes, fmax):
+    """The lowest fixed-interface modes: ``n_modes`` of them (default 20) or all up to
+    ``fmax`` Hz, extended to the end of a cluster of (nearly) repeated modes that the count
+    or ``fmax`` would cut (:data:`CLUSTER`). Returns ``(lam, vec)``, ascending."""
     n_i = k_ii.shape[0]
     want = DEFAULT_MODES if n_modes is None else int(n_modes)
     if want == 0 and fmax is None:
@@ -111,29 +135,39 @@ def _normal_modes(k_ii, m_ii, lu, n_modes, fmax):
     else:
         op = sla.LinearOperator(k_ii.shape, matvec=lu.solve, matmat=lu.solve, dtype=float)
         v0 = np.random.default_rng(0).standard_normal(n_i)      # reproducible results
-        k = max(1, min(want if want else DEFAULT_MODES, n_i - 2))
+        # a few modes beyond the count, to see where a cluster at the cut ends
+        k = max(1, min((want if want else DEFAULT_MODES) + 6, n_i - 2))
         while True:
             lam, vec = sla.eigsh(k_ii, k=k, M=m_ii, sigma=0.0, OPinv=op, which="LM", v0=v0)
             order = np.argsort(lam)
             lam, vec = lam[order], vec[:, order]
+            complete = k >= n_i - 2
             top = np.sqrt(max(lam[-1], 0.0)) / (2 * np.pi)
-            if fmax is None or top > fmax or k >= n_i - 2 or (n_modes is not None
-                                                              and k >= n_modes):
+            count = _count(lam, want, fmax, n_modes)
+            seen = count < lam.size and _cluster_end(lam, count - 1) < lam.size if count \
+                else True
+            if complete or (seen and (fmax is None or top > fmax or (
+                    n_modes is not None and lam.size > n_modes))):
                 break
             k = min(2 * k, n_i - 2)
-    freq = np.sqrt(np.clip(lam, 0.0, None)) / (2 * np.pi)
-    if fmax is None:
-        keep = np.arange(len(lam)) < want
-    else:
-        keep = freq <= fmax
-        if n_modes is not None:
-            keep &= np.arange(len(lam)) < n_modes
-    lam, vec = lam[keep], vec[:, keep]
+    count = _count(lam, want, fmax, n_modes)
+    if count:
+        count = _cluster_end(lam, count - 1)
+    lam, vec = lam[:count], vec[:, :count]
     if np.any(lam <= 0):
         raise ModelError("a fixed-interface mode has zero frequency: the solid is not held "
                          "when its interface points are fixed")
     vec = vec / np.sqrt(np.einsum("ij,ij->j", vec, m_ii @ vec))
     return lam, vec
+
+
+def _count(lam: np.ndarray, want: int, fmax, n_modes) -> int:
+    """How many of the ascending ``lam`` the count and ``fmax`` ask for (before clusters)."""
+    if fmax is None:
+        return min(want, lam.size)
+    freq = np.sqrt(np.clip(lam, 0.0, None)) / (2 * np.pi)
+    count = int(np.count_nonzero(freq <= fmax))
+    return min(count, int(n_modes)) if n_modes is not None else count
 
 
 def craig_bampton(k: sp.spmatrix, m: sp.spmatrix, n_boundary: int, n_modes: int | None = None,
@@ -163,6 +197,7 @@ def craig_bampton(k: sp.spmatrix, m: sp.spmatrix, n_boundary: int, n_modes: int 
                          "(the constraint modes are not finite)")
     steps.step("fixed-interface modes")
     lam, phi = _normal_modes(k_ii, m_ii, lu, n_modes, fmax)
+    note = _cluster_note(lam, n_modes, fmax)
     n_corr = 0
     if inertia and nb:
         steps.step("inertia corrections")
@@ -188,15 +223,30 @@ def craig_bampton(k: sp.spmatrix, m: sp.spmatrix, n_boundary: int, n_modes: int 
     kr, mr = 0.5 * (kr + kr.T), 0.5 * (mr + mr.T)
     freq = np.sqrt(lam) / (2 * np.pi)
     return CraigBampton(kr, mr, nb, freq, psi if keep_shapes else None,
-                        phi if keep_shapes else None, n_corr)
+                        phi if keep_shapes else None, n_corr, note)
 
 
-#: A correction is dependent on the modes and the other corrections where less than this
-#: fraction of its mass norm squared lies outside their span (a relative measure: each
-#: column is scaled to unit mass first). 1e-24 is a norm of 1e-12, near round-off: a
-#: correction that is mostly in the modes' span still carries what they miss, and dropping
-#: it would break the nesting of the subspaces in the number of modes (tests/test_fe.py).
-DEPENDENT = 1e-24
+def _cluster_note(lam: np.ndarray, n_modes, fmax) -> str:
+    want = DEFAULT_MODES if n_modes is None and fmax is None else n_modes
+    if want is None or lam.size <= int(want):
+        return ""
+    f = np.sqrt(lam[int(want) - 1:]) / (2 * np.pi)
+    return (f"kept {lam.size} fixed-interface modes instead of {int(want)}: modes "
+            f"{int(want)}-{lam.size} ({f[0]:.6g} Hz) are one cluster of repeated modes, "
+            "kept whole so that the reduced body does not depend on round-off")
+
+
+#: A correction is dependent on the modes and the corrections before it where the part of
+#: it (scaled to unit mass) outside their span has a mass norm below this. The norm of
+#: that part is computed from the part itself (pivoted Gram–Schmidt, the largest part
+#: first), so its round-off floor is a few 1e-16 of the column; a Gram matrix's
+#: eigenvalues would carry 1e-16 of the squared norm instead, a floor at a norm of 1e-8,
+#: and an exactly dependent correction (measured: 2.4e-17 on one BLAS kernel and -3.7e-17
+#: on another) would be kept or dropped by the sign of round-off. 1e-12 is far above the
+#: floor and far below what a correction carries that the modes miss (1e-5 and more on
+#: the meshes tested); dropping such parts would break the nesting of the subspaces in
+#: the number of modes (tests/test_fe.py).
+DEPENDENT = 1e-12
 
 
 def _ritz(k_ii, m_ii, phi: np.ndarray, extra: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -204,27 +254,21 @@ def _ritz(k_ii, m_ii, phi: np.ndarray, extra: np.ndarray) -> tuple[np.ndarray, n
     fixed-interface problem in the span of the modes ``phi`` (``M_ii``-orthonormal) and the
     columns of ``extra``.
 
-    Each extra column is scaled to unit mass, cleared of the modes twice (classical
-    Gram–Schmidt with reorthogonalisation) and the rest orthonormalised in the mass inner
-    product, dropping the directions that are dependent on the others (``DEPENDENT``);
-    the projected pencil is then solved with its Gram matrix, which is the identity to
-    round-off."""
-    def clear(c):
+    Each extra column is scaled to unit mass and cleared of the modes twice (classical
+    Gram–Schmidt with reorthogonalisation); the rest is orthonormalised in the mass inner
+    product by pivoted Gram–Schmidt, the column with the largest part left first, until
+    what is left of every column is dependent (``DEPENDENT``). The projected pencil is
+    then solved with its Gram matrix, which is the identity to round-off."""
+    def clear(c, mc=None):
         for _ in range(2):
-            c = c - phi @ (phi.T @ (m_ii @ c))
+            c = c - phi @ (phi.T @ (m_ii @ c if mc is None else mc))
+            mc = None
         return c
 
-    def orthonormal(c):
-        g = c.T @ (m_ii @ c)
-        w, u = np.linalg.eigh(0.5 * (g + g.T))
-        keep = w > DEPENDENT
-        return c @ (u[:, keep] / np.sqrt(w[keep]))
-
     norms = np.sqrt(np.einsum("ij,ij->j", extra, m_ii @ extra))
-    c = extra[:, norms > 0] / norms[norms > 0]
-    c = orthonormal(clear(c))
-    c = orthonormal(clear(c))               # once more: the first pass amplified round-off
-    v = np.hstack([phi, c])
+    c = clear(extra[:, norms > 0] / norms[norms > 0])
+    basis = _pivoted_orthonormal(m_ii, c, lambda v: clear(v))
+    v = np.hstack([phi, basis])
     if not v.shape[1]:
         return np.zeros(0), v
     kv, mv = v.T @ (k_ii @ v), v.T @ (m_ii @ v)
@@ -233,3 +277,41 @@ def _ritz(k_ii, m_ii, phi: np.ndarray, extra: np.ndarray) -> tuple[np.ndarray, n
         raise ModelError("a fixed-interface Ritz value is not positive: the solid is not held "
                          "when its interface points are fixed")
     return lam, v @ y
+
+
+def _pivoted_orthonormal(m, c: np.ndarray, clear) -> np.ndarray:
+    """An ``m``-orthonormal basis of the span of the columns of ``c`` (each of mass norm at
+    most one), by modified Gram–Schmidt with column pivoting and reorthogonalisation:
+    at each step the column with the largest part left is taken, cleared once more of the
+    modes (``clear``) and of the basis so far, and removed from the other columns; it
+    stops where no column has a part of mass norm ``DEPENDENT`` left. One product with
+    ``m`` a step; the parts' norms come from the parts themselves."""
+    c = np.array(c, dtype=float, copy=True)
+    mc = np.asarray(m @ c)
+    out, m_out = [], []
+    left = np.sqrt(np.clip(np.einsum("ij,ij->j", c, mc), 0.0, None))
+    active = np.ones(c.shape[1], dtype=bool)
+    while active.any():
+        j = int(np.flatnonzero(active)[np.argmax(left[active])])
+        if left[j] <= DEPENDENT:
+            break
+        v = clear(c[:, j] / left[j])
+        if out:  # reorthogonalise against the basis (twice is enough)
+            b, mb = np.column_stack(out), np.column_stack(m_out)
+            for _ in range(2):
+                v = v - b @ (mb.T @ v)
+        mv = np.asarray(m @ v)
+        nv = float(np.sqrt(max(v @ mv, 0.0)))
+        active[j] = False
+        if nv <= 0.5:  # the part was round-off of the modes or the basis after all
+            continue
+        v, mv = v / nv, mv / nv
+        out.append(v), m_out.append(mv)
+        coef = mv @ c[:, active]
+        c[:, active] -= np.outer(v, coef)
+        mc[:, active] -= np.outer(mv, coef)
+        left[active] = np.sqrt(np.clip(np.einsum("ij,ij->j", c[:, active], mc[:, active]),
+                                       0.0, None))
+    if not out:
+        return np.zeros((c.shape[0], 0))
+    return np.column_stack(out)
