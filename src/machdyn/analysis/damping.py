@@ -36,6 +36,7 @@ import scipy.sparse as sp
 from ..errors import MachdynError
 from ..kinematics import rotate_dofs
 from ..labels import label_modes
+from ..model.core import field_path
 from ..model.damping import NONE, Damping, ModeRatio  # noqa: F401  (re-exported)
 from ..system import System, add_triplets
 from ..units import pose_text
@@ -177,17 +178,32 @@ def resolve(structure, damping: Damping) -> Damping:
                     break
                 k = want + n_rigid
         except MachdynError as exc:
-            raise MachdynError(f"damping: the reference pose {where}: {exc}") from None
+            first = next(m for m in todo if m.pose == pose)
+            raise MachdynError(f"{_entry(structure.model, damping, first)}: the reference "
+                               f"pose {where}: {exc}") from None
         el = ~res.rigid
         if int(el.sum()) < want:
-            raise MachdynError(f"damping: reference mode {want} at {where}: the machine has "
-                               f"only {int(el.sum())} elastic modes there")
+            last = next(m for m in todo if m.pose == pose and m.mode == want)
+            raise MachdynError(f"{_entry(structure.model, damping, last)}: reference mode "
+                               f"{want} at {where}: the machine has only {int(el.sum())} "
+                               "elastic modes there")
         shapes = rotate_dofs(placement.rotations, res.shapes[:, el][:, :want])
         found[pose] = (shapes, res.frequency_hz[el][:want])
     modes = tuple(dataclasses.replace(m, shape=found[m.pose][0][:, m.mode - 1],
                                       frequency_hz=float(found[m.pose][1][m.mode - 1]))
                   if m in todo else m for m in damping.modes)
     return dataclasses.replace(damping, modes=modes)
+
+
+def _entry(model, damping: Damping, m: ModeRatio) -> str:
+    """``file:line: damping.modes[i]`` of an entry (the line where the model file has it)."""
+    from ..model.loader import line_of  # only for this message: the loader is heavy
+
+    path = ("damping", "modes", damping.modes.index(m))
+    line = line_of(model.lines, path) if getattr(model, "lines", None) else None
+    source = getattr(model, "source", "<python>")
+    return f"{source}:{line}: {field_path(path)}" if line else \
+        f"{source}: {field_path(path)}"
 
 
 def _resolved(m: ModeRatio, structure) -> bool:
@@ -271,13 +287,15 @@ def mode_ratios(system: System, damping: Damping, frequency_hz, shapes,
             hit = np.array([lab == m.label for lab in labels], dtype=bool)
             if not hit.any():
                 where = pose_text(structure.model, system.placement.pose, "the home pose")
+                show = min(k, 12)
                 there = "; ".join(f"{i + 1}: {lab} ({fr:.4g} Hz)"
-                                  for i, (lab, fr) in enumerate(zip(labels, f)))
+                                  for i, (lab, fr) in enumerate(zip(labels[:show], f)))
                 raise MachdynError(
-                    f"damping: no mode at {where} is labelled {m.label!r} (of the {k} "
-                    f"computed there: {there}). A label follows the largest motion and "
-                    "changes where modes mix; give this mode by a reference mode "
-                    "('reference: {pose: ..., mode: ...}', followed by MAC) or by a band")
+                    f"{_entry(structure.model, damping, m)}: no mode at {where} is labelled "
+                    f"{m.label!r} (the lowest {show} of the {k} computed there: {there}). "
+                    "A label follows the largest motion and changes where modes mix; give "
+                    "this mode by a reference mode ('reference: {pose: ..., mode: ...}', "
+                    "followed by MAC) or by a band")
             z[hit] = m.zeta
     z = _cluster_mean(z, f)
     refs = [m for m in damping.modes if m.mode is not None]

@@ -686,7 +686,8 @@ def sweep(model: Model, poses: list[dict[str, float]], n: int = 8,
         res = collect(axes, structure, results, order, macs, n, stiffness, warnings, added,
                       mac_threshold, compare_ideal)
         if point is not None:
-            res = dataclasses.replace(res, point=point, point_damping=damping)
+            res = dataclasses.replace(res, point=point, point_damping=damping,
+                                      warnings=res.warnings + rank_swaps(res, damping, model))
         return res if basis == "exact" else dataclasses.replace(res, basis=reduced_basis,
                                                                 basis_note=note)
 
@@ -781,6 +782,25 @@ def _refine(results: list[PoseResult], refs: list[int], axes: tuple[str, ...], n
             f"({_pose_text(dict(zip(axes, poses[b])), model)}): lowest MAC {low:.3f} < "
             f"{threshold:g} with {len(steps[p].nodes) - 2} intermediate poses ({limit})")
     return order, macs, tuple(warnings), added
+
+
+def rank_swaps(res: SweepResult, damping: Damping, model=None) -> tuple[str, ...]:
+    """A warning where damping ratios given by rank (``per_mode``) pass from one tracked
+    curve to another: where two curves change order, so do their ratios."""
+    k = len(damping.per_mode)
+    if not k:
+        return ()
+    idx = res.mode_index
+    for p in range(1, len(idx)):
+        moved = np.flatnonzero((idx[p] != idx[p - 1]) & (np.minimum(idx[p], idx[p - 1]) < k))
+        if moved.size:
+            where = [_pose_text(dict(zip(res.axes, res.poses[q])), model) for q in (p - 1, p)]
+            return (f"the damping ratios are given by rank (per_mode): curves "
+                    f"{', '.join(str(c + 1) for c in moved)} change order between "
+                    f"{where[0]} and {where[1]}, so their ratios pass from one mode to "
+                    "the other there; give ratios that belong to a mode (damping: modes:, "
+                    "docs/damping.md)",)
+    return ()
 
 
 def rating_warnings(model: Model, joints, load: np.ndarray, poses: np.ndarray,
