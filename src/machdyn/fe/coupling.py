@@ -222,8 +222,8 @@ def _listed(values, most: int = 5) -> str:
 def patch_summary(mesh: SolidMesh, interface: Interface, nodes: np.ndarray) -> dict:
     """What an interface's patch took, as plain data: ``name``, ``kind``, ``weights``,
     ``nodes`` (count), ``node_set`` (the set it was taken from, or None), ``set_nodes``
-    (that set's node count, or the surface's), ``radius_m`` and ``area_m2`` (the patch's
-    share of the boundary area; 0 for nodes inside the solid)."""
+    (that set's node count, or the surface's), ``radius_m`` and ``area_m2`` (the boundary
+    area it covers: the surface triangles whose corners are all in the patch)."""
     spec = interface.patch
     if spec.nodes is not None or spec.indices is not None:
         pool, of = None, ("node ids" if spec.nodes is not None else "node indices")
@@ -233,7 +233,16 @@ def patch_summary(mesh: SolidMesh, interface: Interface, nodes: np.ndarray) -> d
     return {"name": interface.name, "kind": interface.kind,
             "weights": interface.weights if interface.kind == DISTRIBUTING else None,
             "nodes": int(len(nodes)), "node_set": of, "set_nodes": pool,
-            "radius_m": spec.radius, "area_m2": float(mesh.nodal_areas[nodes].sum())}
+            "radius_m": spec.radius, "area_m2": _covered_area(mesh, nodes)}
+
+
+def _covered_area(mesh: SolidMesh, nodes: np.ndarray) -> float:
+    inside = np.zeros(mesh.n_nodes, bool)
+    inside[nodes] = True
+    tri = mesh.surface_triangles[inside[mesh.surface_triangles].all(axis=1)]
+    p = mesh.points[tri]
+    return float(0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]),
+                                      axis=1).sum())
 
 
 def rigid_rows(points: np.ndarray, point) -> np.ndarray:
