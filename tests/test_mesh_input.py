@@ -239,6 +239,21 @@ def test_unreadable_mesh_files_are_model_errors_with_the_reason(tmp_path, prism)
     assert main(["check", str(bad)]) == 2
 
 
+def test_an_unreadable_drawn_surface_is_a_model_error(tmp_path):
+    """The same meshio exit behind a rigid body's ``surface:`` (an STL that is not one)."""
+    # an ASCII STL cut inside a facet: meshio's reader fails and meshio exits
+    (tmp_path / "part.stl").write_bytes(b"solid x\nfacet normal 0 0 1\nouter loop\n"
+                                        b"vertex 0 0 0\nvertex 1 0 0\n")
+    path = tmp_path / "m.yaml"
+    path.write_text("machdyn: 1\nbodies:\n  head: {type: rigid, mass: 1.0, com: [0, 0, 0], "
+                    "inertia: [1, 1, 1], surface: part.stl}\n"
+                    "joints:\n  - {name: j, type: fixed, bodies: [ground, head], "
+                    "at: [0, 0, 0]}\n")
+    with pytest.raises(ModelError, match=r"m.yaml:3: bodies\.head\.surface: .*part.stl: "
+                                         r"cannot read the surface: \S"):
+        machdyn.load(path)
+
+
 def test_truncated_and_inconsistent_inp_files_name_the_line(tmp_path, prism):
     _, api = prism
     ids = np.arange(1, api.n_nodes + 1)

@@ -415,11 +415,13 @@ def _surface(file: str, source: str, path: tuple) -> tuple[np.ndarray, np.ndarra
                          path)
     import meshio
 
-    try:
-        with contextlib.redirect_stdout(io.StringIO()):
+    said = io.StringIO()
+    try:  # meshio prints its reasons and exits (SystemExit) when its reader fails
+        with contextlib.redirect_stdout(said), contextlib.redirect_stderr(said):
             m = meshio.read(target)
-    except Exception as exc:  # meshio raises many kinds (ReadError, ValueError, ...)
-        reason = str(exc).strip() or type(exc).__name__
+    except (Exception, SystemExit) as exc:  # meshio raises many kinds (ReadError, ...)
+        reason = said.getvalue() if isinstance(exc, SystemExit) else str(exc)
+        reason = " ".join(reason.replace("Error:", " ").split()) or type(exc).__name__
         raise ModelError(f"{target}: cannot read the surface: {reason}; give {what}",
                          path) from None
     tris = [np.asarray(c.data) for c in m.cells if c.type == "triangle"]
