@@ -359,7 +359,8 @@ def cmd_check(args) -> int:
         con.print("  inertia about the centre of mass, global axes (kg m^2): "
                   + "; ".join(" ".join(f"{v:.6g}" for v in row) for row in inertia))
         if not mb["patches"]:
-            con.print("  interface patches: those of the FE program that reduced it")
+            con.print("  interface patches: not recorded (matrices from a bundle, or condensed "
+                      "by substructure)")
             continue
         t = Table("interface", "kind", "nodes", "taken from", "radius (m)", "area (m^2)",
                   title=f"interface patches of {escape(mb['name'])}")

@@ -78,8 +78,8 @@ def modal_bodies(model: Model) -> list[dict]:
     centre, global axes), ``interface_nodes``, ``modal_coordinates``, and for a body that
     machdyn reduced from a mesh ``patches``: what each interface point took
     (:func:`machdyn.fe.coupling.patch_summary`: ``kind``, ``nodes`` (count), ``node_set``
-    and ``set_nodes``, ``radius_m``, ``area_m2``) with its point ``at_m``; an imported
-    body's patches are its FE program's and are not known (empty list)."""
+    and ``set_nodes``, ``radius_m``, ``area_m2``) with its point ``at_m``; a body from a
+    bundle or condensed by substructure records none (empty list)."""
     from ..model.core import ModalBody
 
     out = []
