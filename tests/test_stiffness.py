@@ -211,3 +211,93 @@ def test_sparse_path_same_compliance():
         system = machdyn.assemble(st, machdyn.place(st))
         out.append(static_stiffness(system, "tip", relative_to="mid").compliance_m_per_N)
     assert np.allclose(out[0], out[1], rtol=1e-10, atol=1e-12 * np.abs(out[0]).max())
+
+
+# ------------------------------------------- minimum dynamic stiffness, off the lines
+K_Z, MASS = 4.0e6, 10.0  # f_n = sqrt(k/m)/(2 pi) = 100.66 Hz, between the 0.5 Hz lines
+
+
+def _oscillator(c=0.0):
+    """10 kg on a spring along Z (4e6 N/m, a damper c N s/m with it); the other
+    directions so stiff that their modes lie far above 512 Hz."""
+    from machdyn.joints.linear import LinearLaw
+
+    law = LinearLaw((1e10, 1e10, K_Z, 1e8, 1e8, 1e8), (0.0, 0.0, c, 0.0, 0.0, 0.0))
+    return system_of(machdyn.Model(
+        bodies=(block("A", MASS, (0, 0, 0)),),
+        joints=(machdyn.SpringJoint("s", "ground", "A", (0, 0, 0), law),),
+        points=(machdyn.Point("c", "A", (0, 0, 0)),)))
+
+
+@pytest.mark.parametrize("method", ["modal", "direct"])
+@pytest.mark.parametrize("how", ["modal ratio", "damper"])
+def test_minimum_dynamic_stiffness_of_one_mode_at_its_closed_form(method, how):
+    """min |1/H| of a damped single-DOF oscillator is 2 zeta k sqrt(1 - zeta^2), at
+    f_n sqrt(1 - 2 zeta^2) (e.g. Ewins, *Modal Testing*, 2.2). With zeta = 0.005 the
+    resonance is 1 Hz wide and lies 0.16 Hz from the nearest of the frf command's 0.5 Hz
+    lines: the smallest line value is 4.7 % too stiff; the minimum found between them is
+    the closed form's."""
+    from machdyn.analysis.frf import dynamic_stiffness, point_frf
+    from machdyn.model.damping import Damping
+
+    zeta = 0.005
+    if how == "damper":
+        system, damping = _oscillator(2 * zeta * np.sqrt(K_Z * MASS)), Damping()
+    else:
+        system, damping = _oscillator(), Damping.modal(zeta)
+    modes = machdyn.modal(system, n=6, label=False)
+    res = point_frf(system, "c", ["z"], fmax_hz=512.0, lines=1024, method=method,
+                    damping=damping, modes=modes)
+    d = dynamic_stiffness(res)[0]
+    f_n = np.sqrt(K_Z / MASS) / (2 * np.pi)
+    assert d.min_N_per_m == pytest.approx(2 * zeta * K_Z * np.sqrt(1 - zeta**2), rel=1e-9)
+    assert d.frequency_hz == pytest.approx(f_n * np.sqrt(1 - 2 * zeta**2), rel=1e-7)
+    assert d.mode == 1 and d.mode_frequency_hz == pytest.approx(f_n, rel=1e-9)
+    # the lines alone miss it (the refinement is what this test is about)
+    lines = 1 / np.abs(res.H[0, 0])
+    assert lines.min() > 1.04 * d.min_N_per_m
+
+
+def test_frf_and_the_sweep_point_map_find_the_same_minimum(gantry):
+    """At one gantry pose the frf command's FRF (1024 lines) and the sweep's point map (256
+    lines) with the same modes give the same minimum dynamic stiffness and frequency
+    (before: 4.2 % and 1e-4 apart, each the best of its own samples). Each is a minimum of
+    the exact receptance: no frequency within 0.05 Hz of it, sampled every 5e-5 Hz, is
+    less stiff, and the nearest samples agree with it."""
+    from machdyn.analysis.frf import dynamic_stiffness, modal_receptance, point_frf
+    from machdyn.analysis.sweep import sweep
+    from machdyn.model.damping import Damping
+
+    pose = {"X": 0.3, "Z": -0.2}
+    res = sweep(gantry, [pose], n=8, point="tcp", damping=0.02)
+    st = machdyn.prepare(gantry)
+    system, _ = machdyn.linearised(st, machdyn.place(st, pose))
+    modes = machdyn.modal(system, n=12, label=False)  # the sweep's 8 + 4 tracked
+    damping = Damping.modal(0.02)
+    ds = dynamic_stiffness(point_frf(system, "tcp", ["x", "y", "z"], damping=damping,
+                                     modes=modes))
+    k = np.array([d.min_N_per_m for d in ds])
+    f = np.array([d.frequency_hz for d in ds])
+    np.testing.assert_allclose(res.dynamic_stiffness_N_per_m[0], k, rtol=1e-9)
+    np.testing.assert_allclose(res.dynamic_frequency_hz[0], f, rtol=1e-6)
+    for d in ds:
+        rec = modal_receptance(system, [d.channel], damping=damping, modes=modes)
+        near = 1 / np.abs(rec.at(d.frequency_hz + np.linspace(-0.05, 0.05, 2001)).H[0, 0])
+        assert near.min() >= d.min_N_per_m * (1 - 1e-12)
+        assert near.min() <= d.min_N_per_m * (1 + 1e-8)
+
+
+def test_frf_and_sweep_commands_report_the_same_minimum(capsys):
+    """The two commands at the same pose, with their defaults (frf superposes 40 modes, the
+    sweep 8 + 4, the rest by the static residual), agree within 1e-6; they were 4.2 %
+    apart (2.725 against 2.680 N/µm in x)."""
+    from machdyn.cli import main
+
+    assert main(["frf", "--pose", "X=0.3,Z=-0.2", "--json"]) == 0
+    frf = {d["channel"]: d["min_N_per_m"] / 1e6
+           for d in json.loads(capsys.readouterr().out)["dynamic_stiffness"]}
+    assert main(["sweep", "--axis", "X=0.3", "--pose", "Z=-0.2", "--point", "tcp",
+                 "--json"]) == 0
+    point = json.loads(capsys.readouterr().out)["poses"][0]["point"]
+    for d, k in point["dynamic_stiffness_N_per_um"].items():
+        assert frf[f"tcp:{d}"] == pytest.approx(k, rel=1e-6)

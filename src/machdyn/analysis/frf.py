@@ -24,6 +24,8 @@ Two methods:
 
 from __future__ import annotations
 
+import dataclasses
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -100,6 +102,10 @@ class FRF:
     method: str
     mode_frequency_hz: np.ndarray | None = None
     notes: tuple[str, ...] = ()
+    #: the minimum dynamic stiffness of each direct channel, located between the lines on
+    #: the exact response (:func:`refined_minima`; set by :func:`frf`, None for an FRF of
+    #: samples only, e.g. one read from a file)
+    minima: tuple | None = None
 
     def columns(self) -> dict[str, np.ndarray]:
         """CSV columns: ``frequency_hz``, then per pair ``<out>/<in>_re_m_per_N``,
@@ -215,8 +221,17 @@ def frf(system: System, outputs, inputs=None, frequency_hz=None, *, method: str 
 
         modes = modal(system, n_modes, label=False, check=False)
     if method == "modal":
-        return _modal_frf(system, outs, ins, f, damping, modes, residual)
-    return _direct_frf(system, outs, ins, f, damping, modes)
+        rec = modal_receptance(system, outs, ins, damping=damping, modes=modes,
+                               residual=residual)
+        res, response = rec.at(f), (lambda x: rec.at(x).H)
+    else:
+        res = _direct_frf(system, outs, ins, f, damping, modes)
+
+        def response(x):
+            return _direct_frf(system, outs, ins, x, damping, modes).H
+    # the minimum dynamic stiffness at the resonance, not at the nearest line
+    extra = () if modes is None else modes.frequency_hz[~modes.rigid]
+    return dataclasses.replace(res, minima=refined_minima(res, response, extra))
 
 
 @dataclass(frozen=True)
@@ -284,11 +299,6 @@ def modal_receptance(system: System, outputs, inputs=None, *, damping: Damping =
                            modes.frequency_hz.copy(), tuple(notes))
 
 
-def _modal_frf(system, outs, ins, f, damping, modes, residual) -> FRF:
-    return modal_receptance(system, outs, ins, damping=damping, modes=modes,
-                            residual=residual).at(f)
-
-
 def _direct_frf(system, outs, ins, f, damping, modes) -> FRF:
     mr = system.reduced_mass
     kr, _ = _held_stiffness(system)
@@ -345,13 +355,29 @@ class DynamicStiffness:
     mode_frequency_hz: float | None
 
 
+def _nearest_mode(modes, f_hz: float) -> tuple[int | None, float | None]:
+    if modes is None or not len(modes):
+        return None, None
+    r = int(np.argmin(np.abs(np.asarray(modes, float) - f_hz)))
+    return r + 1, float(modes[r])
+
+
 def dynamic_stiffness(result: FRF, mode_frequency_hz=None) -> tuple[DynamicStiffness, ...]:
     """The minimum dynamic stiffness of every channel that is both output and input.
 
-    Frequencies where ``H`` is infinite or undefined (0 Hz with free motions) are skipped.
+    Where the FRF came from a model (:func:`frf`) these are its :attr:`FRF.minima`, found
+    between the lines on the exact response (:func:`refined_minima`). Otherwise (an FRF
+    of samples only) the smallest ``|1/H|`` on the lines, which is at or above the true
+    minimum: a resonance between two lines is missed by up to the drop of ``|1/H|`` from
+    the nearest line to the peak. Frequencies where ``H`` is infinite or undefined (0 Hz
+    with free motions) are skipped.
     """
     modes = result.mode_frequency_hz if mode_frequency_hz is None else np.asarray(
         mode_frequency_hz, float)
+    if result.minima is not None:
+        return tuple(dataclasses.replace(d, mode=m, mode_frequency_hz=mf)
+                     for d in result.minima
+                     for m, mf in [_nearest_mode(modes, d.frequency_hz)])
     out = []
     in_names = [c.name for c in result.inputs]
     for o, c in enumerate(result.outputs):
@@ -365,13 +391,158 @@ def dynamic_stiffness(result: FRF, mode_frequency_hz=None) -> tuple[DynamicStiff
             continue
         j = int(np.flatnonzero(ok)[np.argmin(kd[ok])])
         fmin = float(result.frequency_hz[j])
-        mode = mf = None
-        if modes is not None and len(modes):
-            r = int(np.argmin(np.abs(np.asarray(modes) - fmin)))
-            mode, mf = r + 1, float(modes[r])
-        out.append(DynamicStiffness(c, float(kd[j]), fmin, mode, mf))
+        out.append(DynamicStiffness(c, float(kd[j]), fmin, *_nearest_mode(modes, fmin)))
+    return tuple(out)
+
+
+#: A refined minimum is located to this fraction of its frequency; ``|1/H|`` is flat at a
+#: minimum, so its value is known far closer than that.
+REFINE_RTOL = 1e-8
+#: most steps of one refinement (Brent's method takes a golden-section step wherever the
+#: parabolic ones do not converge, so REFINE_RTOL is reached in well under a hundred)
+REFINE_STEPS = 200
+#: golden-section fraction of a side, Brent's safeguard step
+_GOLDEN_STEP = 0.5 * (3.0 - math.sqrt(5.0))
+
+
+def _direct_pairs(result: FRF) -> list[tuple[int, int, Channel]]:
+    ins = [c.name for c in result.inputs]
+    return [(o, ins.index(c.name), c) for o, c in enumerate(result.outputs) if c.name in ins]
+
+
+def _inverse_square(h: np.ndarray) -> np.ndarray:
+    """``1 / |h|^2``, +inf where ``h`` is zero, infinite or undefined (no warnings)."""
+    m2 = h.real ** 2 + h.imag ** 2
+    out = np.full(m2.shape, np.inf)
+    np.divide(1.0, m2, out=out, where=np.isfinite(m2) & (m2 > 0))
+    return out
+
+
+def refined_minima(result: FRF, response, extra_hz=()) -> tuple[DynamicStiffness, ...]:
+    """The minimum dynamic stiffness ``min |1/H_dd|`` (N/m) of each direct channel of
+    ``result``, located between its lines on the exact response.
+
+    ``response(f)`` gives ``H[out, in, f]`` (the channels of ``result``) at any
+    frequencies ``f`` (Hz). The samples are the lines of ``result`` and ``extra_hz`` (the
+    modes' frequencies, so that two resonances between the same two lines are told apart)
+    within their range. Every local minimum of ``|1/H|`` over the samples is refined
+    between its two neighbouring samples (at the first or last sample: between it and its
+    neighbour) by Brent's method, to :data:`REFINE_RTOL` of its frequency, all of them
+    together (one call of ``response`` a step). Its parabolic steps are taken in
+    ``(f^2, 1/|H|^2)``, where a single mode with viscous damping is exactly a parabola.
+    The lowest is the channel's minimum, never above its best sample; so the result does
+    not depend on the lines as long as the samples separate the resonances. Frequencies
+    where ``H`` is infinite or undefined (0 Hz with free motions) are skipped.
+    """
+    f = np.asarray(result.frequency_hz, float)
+    h = np.asarray(result.H)
+    extra = np.setdiff1d(np.asarray(extra_hz, float).ravel(), f)
+    extra = extra[(extra >= f.min()) & (extra <= f.max())]
+    if extra.size:
+        f = np.concatenate([f, extra])
+        h = np.concatenate([h, np.asarray(response(extra))], axis=2)
+    order = np.argsort(f, kind="stable")
+    f, h = f[order], h[:, :, order]
+    pairs = _direct_pairs(result)
+    # candidates: pair, bracket (a, x, b) in s = f^2 and g = 1/|H|^2 at its three points;
+    # at an end of the samples x is that end (a = x or b = x)
+    cand = []
+    for k, (o, i, _) in enumerate(pairs):
+        g = _inverse_square(h[o, i])
+        ok = np.isfinite(g)
+        ss, gs = f[ok] ** 2, g[ok]
+        if not ss.size:
+            continue
+        down = np.concatenate([[True], gs[1:] <= gs[:-1]])
+        up = np.concatenate([gs[:-1] <= gs[1:], [True]])
+        j = np.flatnonzero(down & up)
+        lo, hi = np.maximum(j - 1, 0), np.minimum(j + 1, ss.size - 1)
+        cand.append((np.full(j.size, k), ss[lo], ss[j], ss[hi], gs[lo], gs[j], gs[hi]))
+    if not cand:
+        return ()
+    pair, a, x, b, ga, gx, gb = (np.concatenate([c[m] for c in cand]) for m in range(7))
+    po = np.array([p[0] for p in pairs])[pair]
+    pi = np.array([p[1] for p in pairs])[pair]
+
+    def g_at(s, idx):
+        return _inverse_square(np.asarray(response(np.sqrt(s)))[po[idx], pi[idx],
+                                                                 np.arange(idx.size)])
+
+    # at an end of the samples: the midpoint with the neighbour, where lower, is x
+    end = np.flatnonzero(((a == x) | (b == x)) & (a < b))
+    if end.size:
+        mid = 0.5 * (a[end] + b[end])
+        gm = g_at(mid, end)
+        e = end[gm < gx[end]]
+        bottom = e[a[e] == x[e]]
+        top = e[b[e] == x[e]]
+        ga[bottom], gb[top] = gx[bottom], gx[top]
+        x[e], gx[e] = mid[gm < gx[end]], gm[gm < gx[end]]
+    # Brent's method (Numerical Recipes' brent, vectorised): x the best point, w the
+    # second best, v the previous w; the first step is the parabola through a, x, b
+    run = np.flatnonzero((a < x) & (x < b))
+    w, v, gw, gv = a.copy(), b.copy(), ga.copy(), gb.copy()
+    e = b - a
+    d = e.copy()  # no step yet: the first two may be parabolic
+    for _ in range(REFINE_STEPS):
+        tol1 = REFINE_RTOL * np.abs(x[run])
+        tol2 = 2.0 * tol1
+        xm = 0.5 * (a[run] + b[run])
+        run = run[np.abs(x[run] - xm) > tol2 - 0.5 * (b[run] - a[run])]
+        if not run.size:
+            break
+        tol1 = REFINE_RTOL * np.abs(x[run])
+        tol2 = 2.0 * tol1
+        xm = 0.5 * (a[run] + b[run])
+        X, A, B = x[run], a[run], b[run]
+        r = (X - w[run]) * (gx[run] - gv[run])
+        q = (X - v[run]) * (gx[run] - gw[run])
+        p = (X - v[run]) * q - (X - w[run]) * r
+        q = 2.0 * (q - r)
+        p = np.where(q > 0.0, -p, p)
+        q = np.abs(q)
+        e_old = e[run]
+        para = (np.abs(e_old) > tol1) & (np.abs(p) < np.abs(0.5 * q * e_old)) \
+            & (p > q * (A - X)) & (p < q * (B - X))
+        dp = np.divide(p, q, out=np.zeros_like(p), where=para)
+        close = para & (((X + dp) - A < tol2) | (B - (X + dp) < tol2))
+        dp = np.where(close, np.copysign(tol1, xm - X), dp)
+        eg = np.where(X >= xm, A - X, B - X)
+        e[run] = np.where(para, d[run], eg)
+        step = np.where(para, dp, _GOLDEN_STEP * eg)
+        d[run] = step
+        s = np.where(np.abs(step) >= tol1, X + step, X + np.copysign(tol1, step))
+        gs = g_at(s, run)
+        better = gs <= gx[run]
+        # better: the bracket closes on x's far side, and s becomes x
+        i = run[better]
+        sb, gb_ = s[better], gs[better]
+        right = sb >= x[i]
+        a[i[right]], b[i[~right]] = x[i[right]], x[i[~right]]
+        v[i], gv[i] = w[i], gw[i]
+        w[i], gw[i] = x[i], gx[i]
+        x[i], gx[i] = sb, gb_
+        # worse: s bounds the bracket, and becomes w or v if it is second or third best
+        i = run[~better]
+        sw, gw_ = s[~better], gs[~better]
+        left = sw < x[i]
+        a[i[left]], b[i[~left]] = sw[left], sw[~left]
+        second = (gw_ <= gw[i]) | (w[i] == x[i])
+        third = ~second & ((gw_ <= gv[i]) | (v[i] == x[i]) | (v[i] == w[i]))
+        j2, j3 = i[second], i[third]
+        v[j2], gv[j2] = w[j2], gw[j2]
+        w[j2], gw[j2] = sw[second], gw_[second]
+        v[j3], gv[j3] = sw[third], gw_[third]
+    modes = result.mode_frequency_hz
+    out = []
+    for k, (_, _, ch) in enumerate(pairs):
+        mine = np.flatnonzero(pair == k)
+        j = mine[int(np.argmin(gx[mine]))]
+        fmin = float(np.sqrt(x[j]))
+        out.append(DynamicStiffness(ch, float(np.sqrt(gx[j])), fmin,
+                                    *_nearest_mode(modes, fmin)))
     return tuple(out)
 
 
 __all__ = ["Channel", "DynamicStiffness", "FRF", "channel_vector", "dynamic_stiffness",
-           "frequency_lines", "frf", "point_frf", "static_compliance"]
+           "frequency_lines", "frf", "point_frf", "refined_minima", "static_compliance"]

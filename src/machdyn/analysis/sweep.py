@@ -189,9 +189,10 @@ def point_stiffness(system: System, modes: ModalResult, point: str, damping: Dam
     """At ``point``: the compliance (m/N) along x, y, z (static, at the operating point),
     the minimum dynamic stiffness min |1/H_dd| (N/m) along x, y, z up to ``fmax_hz`` with
     ``damping`` (modal superposition with the static residual, joint dampers by their modal
-    projection, on a grid of 256 lines plus every mode's peak frequency), and the
-    frequencies (Hz) of those minima."""
-    from .frf import Channel, dynamic_stiffness, modal_receptance
+    projection; sampled on 256 lines plus every mode's frequency and each minimum located
+    between the samples, :func:`~machdyn.analysis.frf.refined_minima`, as ``frf`` does),
+    and the frequencies (Hz) of those minima."""
+    from .frf import Channel, modal_receptance, refined_minima
     from .stiffness import static_stiffness
 
     chans = [Channel(point, d) for d in ("x", "y", "z")]
@@ -200,22 +201,10 @@ def point_stiffness(system: System, modes: ModalResult, point: str, damping: Dam
         c = np.diag(rec.static).copy()
     else:
         c = np.diag(static_stiffness(system, point).compliance_m_per_N).copy()
-    el = ~modes.rigid
-    f_modes = modes.frequency_hz[el]
-    z = damping.ratios(f_modes.size) + damping.rayleigh_ratio(modes.omega[el])
-    keep = f_modes <= fmax_hz
-    peaks = f_modes[keep] * np.sqrt(np.clip(1.0 - 2.0 * z[keep]**2, 0.0, None))
-    grid_f = np.linspace(0.0, fmax_hz, 257)
-    freq = np.unique(np.concatenate([grid_f, peaks]))
-    first = {d.channel.name: d for d in dynamic_stiffness(rec.at(freq))}
-    # then a fine look around each channel's minimum (the true one need not sit on a peak)
-    step = grid_f[1]
-    local = np.unique(np.concatenate([np.linspace(max(first[ch.name].frequency_hz - step, 0),
-                                                  min(first[ch.name].frequency_hz + step,
-                                                      fmax_hz), 65) for ch in chans]))
-    second = {d.channel.name: d for d in dynamic_stiffness(rec.at(local))}
-    best = [min((first[ch.name], second[ch.name]), key=lambda d: d.min_N_per_m)
-            for ch in chans]
+    found = {d.channel.name: d for d in refined_minima(
+        rec.at(np.linspace(0.0, fmax_hz, 257)), lambda f: rec.at(f).H,
+        modes.frequency_hz[~modes.rigid])}
+    best = [found[ch.name] for ch in chans]
     return c, np.array([d.min_N_per_m for d in best]), np.array([d.frequency_hz for d in best])
 
 
