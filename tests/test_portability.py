@@ -81,3 +81,112 @@ def test_a_cluster_is_kept_whole_by_the_sparse_eigensolver_too(monkeypatch):
     b = _reduce(k, m, bdofs, interior[::-1], 6, False)
     assert a.n_modes == 8 and b.n_modes == 8
     np.testing.assert_allclose(_clamped_frequencies(a), _clamped_frequencies(b), rtol=1e-9)
+
+
+# ---------------------------------------------------------------- free-free modal bodies
+def _free_modal_body(perturb):
+    """A beam reduced to ONE interface point and 8 modes: free, its reduced stiffness has a
+    rigid block that is zero up to round-off. ``perturb`` adds that round-off by hand
+    (1e-3 N/m on the interface's translations, of either sign, as two meshes 1e-16 m apart
+    gave)."""
+    from helpers import craig_bampton as cb_dense
+
+    from machdyn.model.core import ModalBody
+    from machdyn.reduced import ReducedBody
+
+    b = beam("col", 1.0, 20, slender_section(0.05, 0.03))
+    st = machdyn.prepare(machdyn.Model(bodies=(b,)), dense=True)
+    kr, mr = cb_dense(st.K, st.M, np.arange(6), 8)
+    kr = kr.copy()
+    kr[[0, 1, 2], [0, 1, 2]] += perturb
+    r = st.parts["col"].rigid_basis()
+    inertia = (r.T @ st.M @ r)[3:, 3:]
+    body = ReducedBody(st.parts["col"].nodes[:1], (1,), 6, kr.shape[0] - 6, kr, mr, b.mass,
+                       st.parts["col"].centre.copy(), inertia, source="test")
+    return machdyn.Model(bodies=(ModalBody("col", body),), gravity=(0, 0, 0))
+
+
+def test_a_free_free_modal_body_does_not_fail_by_the_sign_of_round_off():
+    """The rigid block's round-off, +1e-3 or -1e-3, must not decide whether the modes can
+    be solved (before: a shift of 1e-2 of the smallest positive diagonal ratio fell from
+    the elastic scale to round-off with the sign, and 'K + s M is not positive definite'
+    followed). The free motions are deflated exactly instead, so both give the beam's
+    free-free modes."""
+    ref = machdyn.modes_at(_free_modal_body(0.0), n=12)
+    assert ref.rigid.sum() == 6
+    for sign in (1.0, -1.0):
+        res = machdyn.modes_at(_free_modal_body(sign * 1e-3), n=12)
+        assert res.rigid.sum() == 6
+        np.testing.assert_allclose(res.frequency_hz[6:], ref.frequency_hz[6:], rtol=1e-9)
+    # and they are the beam's: the first free-free bending frequency of a uniform beam,
+    # (4.7300^2 / 2 pi) sqrt(E I / (rho A L^4)), in its weaker plane (8 cantilever modes
+    # span it to 0.3 %; the lower modes are torsion and the other plane)
+    sec = slender_section(0.05, 0.03)
+    mat = beam("col", 1.0, 20, sec).material
+    f1 = 4.730041**2 / (2 * np.pi) * np.sqrt(mat.E * min(sec.Iy, sec.Iz) / (mat.density * sec.A))
+    nearest = ref.frequency_hz[np.argmin(np.abs(ref.frequency_hz - f1))]
+    assert nearest == pytest.approx(f1, rel=5e-3) and nearest >= f1
+
+
+# ---------------------------------------------------------------- unresolved modes
+def test_modes_beyond_what_the_solver_resolves_are_left_out_and_said_so():
+    """A body welded 1e-10 m from a node of a 4-element cantilever: its weld's bubble has
+    next to no mass. Asking for every mode used to return modes at 2.6e13 Hz whose
+    eigen-residual was 1e5 (nothing of them was right). Every mode returned now solves
+    K x = lam M x to a relative residual of 1e-6 and is mass-normalised, and what is left
+    out is said."""
+    b = beam("b", 1.0, 4, slender_section(0.05, 0.03))
+    at = (0.25 + 1e-10, 0.0, 0.0)
+    body = machdyn.RigidBody("m", 2.0, at, ((1e-3, 0, 0), (0, 1e-3, 0), (0, 0, 1e-3)))
+    model = machdyn.Model(bodies=(b, body), joints=(
+        machdyn.FixedJoint("clamp", "ground", "b", (0, 0, 0)),
+        machdyn.FixedJoint("w", "b", "m", at)), gravity=(0, 0, 0))
+    st = machdyn.prepare(model)
+    system = machdyn.assemble(st, machdyn.place(st))
+    mr, kr = (x.toarray() if sp.issparse(x) else np.asarray(x) for x in system.reduced())
+    with np.errstate(all="raise"):
+        res = machdyn.modal(system, n=kr.shape[0])
+    assert np.all(np.isfinite(res.frequency_hz)) and np.all(np.isfinite(res.shapes))
+    phi = system.coordinates(res.shapes)
+    lam = (2 * np.pi * res.frequency_hz) ** 2
+    residual = np.linalg.norm(kr @ phi - (mr @ phi) * lam, axis=0) / np.linalg.norm(
+        kr @ phi, axis=0)
+    assert residual.max() < 1e-6, residual
+    np.testing.assert_allclose(np.einsum("ij,ij->j", phi, mr @ phi), 1.0, rtol=1e-10)
+    assert res.frequency_hz.size < kr.shape[0]
+    assert any("are not resolved" in w and "left out" in w for w in res.warnings)
+
+
+# ---------------------------------------------------------------- false alarms
+def test_no_stiffness_warning_where_only_round_off_is_left():
+    """A rigid arm on one tilted rotary bearing: nothing but the bearing acts on the
+    arm's DOF, so there is no ratio to warn about. Taking the rest as the assembled
+    diagonal minus the bearing's own left one ulp at 56 of 111 turned poses and read
+    '8.4e+15 times stiffer ... accurate to about 8e-01 only' (as on the shipped
+    travelling column at B = 30 deg). A joint that is stiff against a body still warns."""
+    import math
+
+    from machdyn.analysis.modal import conditioning_warnings
+    from machdyn.joints.linear import LinearLaw
+    from machdyn.model.core import AxisKind
+
+    for tilt in (0.0, 25.0, 33.0):
+        a = math.radians(tilt)
+        d = np.array([0.0, math.cos(a), math.sin(a)])
+        arm = machdyn.RigidBody("arm", 20.0, (0.3, 0, 0), ((0.1, 0, 0), (0, 0.2, 0), (0, 0, 0.2)))
+        bearing = machdyn.RotaryBearing(
+            "bearing", "ground", "arm", (0, 0, 0),
+            LinearLaw((1e9, 1e9, 1e9, 4e5, 1e8, 1e8), (0.0,) * 6),
+            tuple(map(tuple, machdyn.kinematics.frame_along(d))), axis=tuple(d))
+        axis = machdyn.Axis("B", tuple(d), -10.0, 10.0, ("arm",), "ground", AxisKind.ROTARY)
+        st = machdyn.prepare(machdyn.Model((arm,), (bearing,), (axis,)))
+        for angle in np.linspace(0.0, 2 * np.pi, 37):
+            assert conditioning_warnings(machdyn.assemble(st, machdyn.place(
+                st, {"B": angle}))) == ()
+    # a spring of 1e15 N/m to a slender beam's tip: a true warning
+    b = beam("b", 1.0, 8, slender_section(0.01, 0.006))
+    stiff = machdyn.SpringJoint("weld", "ground", "b", (1.0, 0, 0), LinearLaw((1e15,) * 6))
+    model = machdyn.Model((b,), (machdyn.FixedJoint("clamp", "ground", "b", (0, 0, 0)), stiff))
+    st = machdyn.prepare(model)
+    warned = conditioning_warnings(machdyn.assemble(st, machdyn.place(st)))
+    assert len(warned) == 1 and warned[0].startswith("joint 'weld' is ")

@@ -57,7 +57,9 @@ class ModalResult:
 
 def _shift(kr, mr) -> float:
     """A positive shift below the lowest elastic eigenvalue's order: a hundredth of the
-    smallest diagonal ratio K_ii / M_ii (a Rayleigh bound on the lowest eigenvalue)."""
+    smallest diagonal ratio K_ii / M_ii (a Rayleigh bound on the lowest eigenvalue), for
+    the sparse solver's shift-invert only, where it sets how fast ARPACK converges, not
+    the accuracy (the dense solver deflates free motions instead: :func:`_complement`)."""
     kd = np.asarray(kr.diagonal()).ravel()
     md = np.asarray(mr.diagonal()).ravel()
     ok = (md > 0) & (kd > 0)
@@ -86,21 +88,45 @@ def _largest(a: np.ndarray, b: np.ndarray, n: int):
     return mu[:n], vec[:, :n]
 
 
+def _complement(m: np.ndarray, rigid_r: np.ndarray, held_r: np.ndarray) -> np.ndarray:
+    """An orthonormal basis ``N`` of the vectors ``x`` with ``R' M x = 0`` and ``H' x = 0``:
+    the elastic modes, free of the free motions ``R`` (mass-orthonormal) and of the massless
+    ones ``H`` (which carry no mass, so a mode is defined up to them and may be taken
+    orthogonal to them). ``N' K N`` is positive definite by structure: the only motions
+    that ``K`` does not resist are ``R`` and ``H``, and ``N`` holds neither."""
+    w = np.hstack([m @ rigid_r, held_r])
+    q, _ = la.qr(w, mode="full")
+    return q[:, w.shape[1]:]
+
+
+#: Modes whose inverse-form eigenvalue ``mu = 1 / lambda`` is below this fraction of the
+#: largest are not resolved: ``mu`` carries an absolute error of about 1e-16 of the
+#: largest, so such a mode's frequency (over 3e5 times the lowest elastic one) has no
+#: correct digit. They are DOF with (nearly) no mass, such as the bubble of a point
+#: 1e-9 of an element from a node, and are left out, with a note.
+UNRESOLVED = 1e-11
+
+
 def eigensolve(kr, mr, n: int, rigid_r: np.ndarray,
-               factor=None) -> tuple[np.ndarray, np.ndarray, str]:
+               factor=None, held_r: np.ndarray | None = None
+               ) -> tuple[np.ndarray, np.ndarray, str]:
     """Lowest ``n`` elastic eigenpairs of ``kr x = lam mr x``, the M-orthonormal free
-    motions ``rigid_r`` (reduced space) deflated. Dense: LAPACK on the inverse form;
-    sparse: ARPACK shift-invert, about 0 with ``factor`` (an object whose ``solve(b)`` is
-    ``kr^-1 b``, e.g. the static solution's) where there are no free motions."""
+    motions ``rigid_r`` and the massless free motions ``held_r`` (reduced space) deflated.
+    Dense: LAPACK on the inverse form in the complement of the free motions
+    (:func:`_complement`), so no shift and no decision on round-off is needed; sparse:
+    ARPACK shift-invert, about 0 with ``factor`` (an object whose ``solve(b)`` is
+    ``kr^-1 b``, e.g. the static solution's) where there are no free motions. Fewer than
+    ``n`` pairs come back where the rest are not resolved (:data:`UNRESOLVED`)."""
     size = kr.shape[0]
     r = rigid_r.shape[1]
-    n = min(n, size - r)
+    held_r = np.zeros((size, 0)) if held_r is None else held_r
+    n = min(n, size - r - held_r.shape[1])
     if n <= 0:
         return np.zeros(0), np.zeros((size, 0)), "none"
-    s = 0.0 if r == 0 else _shift(kr, mr)
     if sp.issparse(kr) and n + r < size - 1:
         # shift-invert about 0 (K is positive definite without free motions), else just
         # below 0: the shift only sets how fast ARPACK converges, not the accuracy
+        s = 0.0 if r == 0 else _shift(kr, mr)
         sigma = 0.0 if r == 0 else -1e-4 * s
         opinv = None
         if factor is not None and r == 0:  # K is factorised already: (K - 0 M)^-1
@@ -115,44 +141,66 @@ def eigensolve(kr, mr, n: int, rigid_r: np.ndarray,
         lam, vec = lam[order], vec[:, order]
         vec = vec / np.sqrt(np.einsum("ij,ij->j", vec, mr @ vec))
         return lam, vec, "sparse (ARPACK shift-invert)"
-    k = kr.toarray() if sp.issparse(kr) else kr
-    m = mr.toarray() if sp.issparse(mr) else mr
-    a = m
-    if r:
-        mn = m @ rigid_r
-        a = m - mn @ mn.T
-    b = k + s * m if s else k
-    mu, vec = _largest(a, b, n)
+    k = kr.toarray() if sp.issparse(kr) else np.asarray(kr)
+    m = mr.toarray() if sp.issparse(mr) else np.asarray(mr)
+    basis = None
+    if r or held_r.shape[1]:
+        basis = _complement(m, rigid_r, held_r)
+        k, m = basis.T @ k @ basis, basis.T @ m @ basis
+        k, m = 0.5 * (k + k.T), 0.5 * (m + m.T)
+        n = min(n, k.shape[0])
+    mu, vec = _largest(m, k, n)
+    s = 0.0
     if mu is None:
-        if s:
-            raise la.LinAlgError("K + s M is not positive definite")
-        s = _shift(k, m)  # K is not numerically positive definite: shift
-        mu, vec = _largest(a, k + s * m, n)
+        # K is not numerically positive definite without free motions (joints so stiff
+        # that round-off dominates: conditioning_warnings says which): shift
+        s = _shift(k, m)
+        mu, vec = _largest(m, k + s * m, n)
         if mu is None:
             raise la.LinAlgError("K + s M is not positive definite")
     mu, vec = mu[::-1], vec[:, ::-1]
-    keep = mu > 0  # DOF without mass (a point on a node's dummy bubble) are no modes
+    keep = mu > UNRESOLVED * mu[0] if mu.size else mu > 0
     mu, vec = mu[keep], vec[:, keep]
     lam = 1.0 / mu - s
+    if basis is not None:
+        vec = basis @ vec
+        m = mr.toarray() if sp.issparse(mr) else np.asarray(mr)
     vec = vec / np.sqrt(np.einsum("ij,ij->j", vec, m @ vec))
     return lam, vec, "dense (LAPACK, inverse form)"
 
 
 def conditioning_warnings(system: System) -> tuple[str, ...]:
     """Joints so much stiffer than the bodies they join that round-off in the assembled
-    stiffness limits the accuracy of the lowest modes (about 1e-16 times the ratio)."""
-    k = system.K
-    kd = np.asarray(k.diagonal()).ravel()
+    stiffness limits the accuracy of the lowest modes (about 1e-16 times the ratio).
+
+    The ratio at each of a joint's DOF is its own diagonal stiffness over what the rest of
+    the model puts there: the bodies (and bubbles) plus every other joint, summed from
+    their own terms. Taking the rest as the assembled diagonal minus the joint's own would
+    leave round-off where nothing else acts (a rigid body that one bearing holds), and one
+    ulp would read as a ratio of 1e16. DOF where nothing else acts have no ratio."""
+    conns = [(c, kt) for c, kt in zip(system.placement.connections, system.tangents)
+             if c.dofs.size]
+    if not conns:
+        return ()
+    st = system.structure
+    rest = np.asarray(st.K.diagonal(), dtype=float).ravel().copy()
+    ir, ic, ik, _ = system.placement.interior
+    on = ir == ic
+    np.add.at(rest, ir[on], ik[on])
+    owns = [np.einsum("ik,ij,jk->k", c.B, kt, c.B) for c, kt in conns]  # diag of B' K B
+    # every joint's share at each DOF, and the leave-one-out sums from the shares alone
+    share = {}
+    for j, ((c, _), own) in enumerate(zip(conns, owns)):
+        for dof, v in zip(c.dofs.tolist(), own.tolist()):
+            share.setdefault(dof, []).append((j, v))
     out = []
-    for c, kt in zip(system.placement.connections, system.tangents):
-        if not c.dofs.size:
-            continue
-        own = np.einsum("ik,ij,jk->k", c.B, kt, c.B)  # diagonal of B' K B
-        rest = kd[c.dofs] - own
-        ok = rest > 0
+    for j, ((c, _), own) in enumerate(zip(conns, owns)):
+        others = np.array([rest[d] + sum(v for i, v in share[d] if i != j)
+                           for d in c.dofs.tolist()])
+        ok = others > 0
         if not ok.any():
             continue
-        ratio = float(np.max(own[ok] / rest[ok]))
+        ratio = float(np.max(own[ok] / others[ok]))
         if ratio > STIFF_RATIO:
             out.append(f"joint {c.name!r} is {ratio:.1e} times stiffer than what it joins; "
                        f"the lowest modes are accurate to about {1e-16 * ratio:.0e} only. "
@@ -184,9 +232,11 @@ def modal(system: System, n: int = 10, label: bool = True,
     n_rigid = min(free.count, n)
     factor = system.factor if held.shape[1] == 0 else None  # of K as it is, not as held
     try:
-        lam, vec, solver = eigensolve(kr, mr, n - n_rigid, rigid_r, factor)
+        lam, vec, solver = eigensolve(kr, mr, n - n_rigid, rigid_r, factor, held)
     except (la.LinAlgError, RuntimeError, ValueError) as exc:
         raise MachdynError(f"eigenvalue solution failed: {exc}") from exc
+    asked = min(n - n_rigid, kr.shape[0] - rigid_r.shape[1] - held.shape[1])
+    unresolved = asked - lam.size
     shapes = np.hstack([free.basis[:, :n_rigid], np.asarray(system.expand(vec))])
     lam = np.concatenate([np.zeros(n_rigid), lam])
     rigid = np.arange(lam.size) < n_rigid
@@ -196,5 +246,10 @@ def modal(system: System, n: int = 10, label: bool = True,
     freq = np.sqrt(np.clip(lam, 0.0, None)) / (2 * np.pi)
     warnings = system.warnings + (conditioning_warnings(system)
                                   if (label if check is None else check) else ())
+    if unresolved > 0:
+        warnings += (f"{unresolved} of the {asked} elastic modes asked for are not resolved "
+                     f"(above {np.sqrt(lam[0] / UNRESOLVED) / (2 * np.pi):.3g} Hz, over "
+                     f"{1 / np.sqrt(UNRESOLVED):.1e} times the lowest: DOF with next to no "
+                     "mass) and are left out",) if lam.size else ()
     return ModalResult(system.placement.pose, freq, shapes, labels, rigid, free.sentences,
                        system.n_dof, solver, warnings)
