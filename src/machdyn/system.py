@@ -310,17 +310,21 @@ def eliminate(cons: list[Constraint], structure: Structure) -> Elimination:
             basis = np.hstack([basis, (res / nr)[:, None]])
     # ... and the rest by the largest pivot left (column-pivoted Gram-Schmidt): a weak
     # pivot taken early would put its inverse, unbounded, into the elimination
-    while len(chosen) < rank:
-        free = np.setdiff1d(np.flatnonzero(usable), chosen)
-        if not free.size:
-            break
-        res = scaled[:, free] - basis @ (basis.T @ scaled[:, free])
+    # (the residuals of the columns left are projected once, then updated by each new
+    # basis vector: one pass over the columns a pick, not one over the whole basis)
+    free = np.setdiff1d(np.flatnonzero(usable), chosen)
+    res = scaled[:, free] - basis @ (basis.T @ scaled[:, free])
+    while len(chosen) < rank and free.size:
         nr = np.linalg.norm(res, axis=0)
         best = int(np.argmax(nr))
         if nr[best] <= RANK_TOLERANCE ** 0.5:
             break
         chosen.append(int(free[best]))
-        basis = np.hstack([basis, (res[:, best] / nr[best])[:, None]])
+        q = res[:, best] / nr[best]
+        basis = np.hstack([basis, q[:, None]])
+        keep = np.arange(free.size) != best
+        free, res = free[keep], res[:, keep]
+        res -= np.outer(q, q @ res)
     if len(chosen) < rank:  # pragma: no cover - the preference lists every DOF
         raise MachdynError("rigid joints " + ", ".join(sorted(c.name for c in cons))
                            + ": cannot choose DOF to eliminate")
