@@ -131,9 +131,10 @@ def _relative(c, ref, scale):
 @pytest.mark.parametrize("release", RELEASES, ids="-".join)
 def test_weld_next_to_a_hinge_is_continuous_in_its_position(release, reverse):
     """Compliance against the exact beam at every position, frequencies against the weld on
-    the node; no position fails ("K + s M is not positive definite"). Before the fix:
-    79 % .. 800 % off in compliance and 2x the frequency within 1e-9 .. 1e-6 h of the node,
-    and some positions stopped."""
+    the node; no position fails ("K + s M is not positive definite"). Measured: compliance
+    within 2.7e-12 of the exact beam's scale, frequencies moving by at most 0.53 eps. Before
+    the fix every case failed within 1e-10 .. 1e-8 h of the node, with compliance errors of
+    0.9 to 16 times the element's compliance."""
     node = system(model(H, release, reverse))
     f0 = modal(node, n=6).frequency_hz
     scale = exact_compliance(H, release)  # the element's compliance scale
@@ -144,11 +145,11 @@ def test_weld_next_to_a_hinge_is_continuous_in_its_position(release, reverse):
             sys = system(model(a, release, reverse))
             c = block_compliance(sys)
             err = _relative(c, exact_compliance(a, release), scale)
-            assert err < 1e-8, (side, eps, err)
+            assert err < 1e-10, (side, eps, err)
             if side == "far":
                 f = modal(sys, n=6).frequency_hz
                 # moving the block by eps h changes f by about eps (measured slopes up to
-                # 0.6 eps); round-off at the node 1e-12
+                # 0.53 eps); round-off at the node 1e-12
                 assert np.abs(f / f0 - 1).max() < 2 * eps + 1e-10, (eps, f / f0 - 1)
 
 
@@ -156,7 +157,7 @@ def test_weld_next_to_a_hinge_is_continuous_in_its_position(release, reverse):
 def test_weld_next_to_a_hinge_equals_the_split_mesh(release):
     """1e-2 and 1e-1 h from the node, where the split mesh's short element is still well
     conditioned: the bubble model is the split mesh (frequencies and compliance; measured
-    within 7e-10)."""
+    within 2.9e-9, the split mesh's own round-off)."""
     for eps in (1e-2, 1e-1):
         a = H * (1 - eps)
         ours, split = system(model(a, release)), system(model(a, release, split=True))
