@@ -190,3 +190,110 @@ def test_no_stiffness_warning_where_only_round_off_is_left():
     st = machdyn.prepare(model)
     warned = conditioning_warnings(machdyn.assemble(st, machdyn.place(st)))
     assert len(warned) == 1 and warned[0].startswith("joint 'weld' is ")
+
+
+# ---------------------------------------------------------------- complex modes
+def _newton_qep(lam, x, m, c, k, steps=8):
+    """An eigenpair of (lam^2 M + lam C + K) x = 0 to full precision, written here
+    independently: Newton's method on [Q(lam) x; e' x - 1] = 0 with complex LU solves."""
+    e = x / (x @ x)
+    for _ in range(steps):
+        q = lam**2 * m + lam * c + k
+        dq = (2 * lam * m + c) @ x
+        jac = np.block([[q, dq[:, None]], [e[None, :], np.zeros((1, 1))]])
+        rhs = -np.concatenate([q @ x, [e @ x - 1.0]])
+        step = np.linalg.solve(jac, rhs)
+        x, lam = x + step[:-1], lam + step[-1]
+    return lam
+
+
+def test_complex_modes_of_a_cantilever_with_two_dampers_to_round_off():
+    """A slender cantilever with a damped spring at mid-span and a damper-only joint at
+    the tip, both to the ground, and a 1e12 N/m support spring (non-proportional damping,
+    a stiffness spread of 1e8): the 2n pencil lost up to seven digits on the higher
+    modes here. Against each mode refined by Newton's method on the quadratic problem
+    (written in this test): damped frequencies and damping ratios to 1e-10."""
+    from machdyn.analysis.damping import complex_modes, reduced_damping
+    from machdyn.joints.linear import LinearLaw
+
+    b = beam("beam", 1.0, 16, slender_section(0.02, 0.01))
+    joints = (machdyn.FixedJoint("clamp", "ground", "beam", (0, 0, 0)),
+              machdyn.SpringJoint("mid", "ground", "beam", (0.5, 0, 0),
+                                  LinearLaw((0, 2e4, 2e4, 0, 0, 0), (0, 40.0, 40.0, 0, 0, 0))),
+              machdyn.SpringJoint("tip", "ground", "beam", (1.0, 0, 0),
+                                  LinearLaw((1e12, 0, 0, 0, 0, 0), (0, 15.0, 25.0, 0, 0, 0))))
+    st = machdyn.prepare(machdyn.Model((b,), joints, gravity=(0, 0, 0)))
+    system = machdyn.assemble(st, machdyn.place(st))
+    damping = machdyn.analysis.damping.Damping()
+    cm = complex_modes(system, damping, n=30)
+    mr, kr = system.reduced()
+    m, k = (x.toarray() if sp.issparse(x) else np.asarray(x) for x in (mr, kr))
+    c = reduced_damping(system, damping)
+    c = c.toarray() if sp.issparse(c) else np.asarray(c)
+    shapes = system.coordinates(cm.shapes)
+    exact = np.array([_newton_qep(lam, shapes[:, j], m, c, k)
+                      for j, lam in enumerate(cm.eigenvalues)])
+    assert np.ptp(cm.damping_ratio) > 1e-3      # non-proportional: the ratios differ
+    np.testing.assert_allclose(cm.frequency_hz, exact.imag / (2 * np.pi), rtol=1e-10)
+    # modes that no damper moves (torsion, axial) have ratios of round-off, 1e-28
+    np.testing.assert_allclose(cm.damping_ratio, -exact.real / np.abs(exact), rtol=1e-10,
+                               atol=1e-14)
+
+
+def test_complex_modes_of_a_stiffly_held_two_mass_chain_against_its_own_two_dof_problem():
+    """Two blocks on damped springs along Z, every other direction held by 1e12 N/m
+    springs: the Z motion is the 2-DOF problem M = diag(10, 1) kg, K, C of the two
+    springs, solved here as a 4x4 standard state-space problem."""
+    from test_frf import HOLD, block, system_of
+
+    from machdyn.analysis.damping import complex_modes
+    from machdyn.joints.linear import LinearLaw
+
+    k1, k2, c1, c2 = 2.0e6, 2.0e6, 300.0, 40.0
+
+    def spring(name, a, bb, kk, cc, z):
+        return machdyn.SpringJoint(name, a, bb, (0.0, 0.0, z), LinearLaw(
+            (HOLD, HOLD, kk, HOLD, HOLD, HOLD), (0.0, 0.0, cc, 0.0, 0.0, 0.0)))
+
+    system = system_of(machdyn.Model(
+        bodies=(block("m1", 10.0, 0.0), block("m2", 1.0, 0.5)),
+        joints=(spring("s1", "ground", "m1", k1, c1, 0.0), spring("s2", "m1", "m2", k2, c2, 0.5))))
+    cm = complex_modes(system, machdyn.analysis.damping.Damping(), n=2)
+    mm = np.diag([10.0, 1.0])
+    kk = np.array([[k1 + k2, -k2], [-k2, k2]])
+    cc = np.array([[c1 + c2, -c2], [-c2, c2]])
+    a = np.block([[np.zeros((2, 2)), np.eye(2)],
+                  [-np.linalg.solve(mm, kk), -np.linalg.solve(mm, cc)]])
+    lam = np.linalg.eigvals(a)
+    lam = np.sort_complex(lam[lam.imag > 0])
+    lam = lam[np.argsort(lam.imag)]
+    np.testing.assert_allclose(cm.eigenvalues, lam, rtol=1e-12)
+
+
+def test_complex_modes_of_free_motions_undamped_and_damped():
+    """Free motions are roots at 0, twice; a damper that acts on a free motion of mass m
+    (and no spring) adds the real root -c/m. Two free blocks on one damped spring:
+    twelve zero roots and the chain's own damped modes, no spurious pair near zero; a
+    block held by springs but along Z by a 100 N s/m damper only: -10 1/s and 0."""
+    from test_frf import block, system_of
+
+    from machdyn.analysis.damping import Damping, complex_modes
+    from machdyn.joints.linear import LinearLaw
+
+    link = machdyn.SpringJoint("s", "m1", "m2", (0, 0, 0.5), LinearLaw((2e6,) * 6, (40.0,) * 6))
+    pair = system_of(machdyn.Model(bodies=(block("m1", 10.0, 0.0), block("m2", 1.0, 0.5)),
+                                   joints=(link,), gravity=(0, 0, 0)))
+    cm = complex_modes(pair, Damping(), n=6)
+    assert np.array_equal(cm.real_roots, np.zeros(12))
+    # along Z: reduced mass 10/11 kg on 2e6 N/m and 40 N s/m
+    mu = 10.0 / 11.0
+    wn = np.sqrt(2e6 / mu)
+    assert cm.natural_frequency_hz[0] == pytest.approx(wn / (2 * np.pi), rel=1e-12)
+    assert cm.damping_ratio[0] == pytest.approx(40.0 / (2 * mu * wn), rel=1e-12)
+    one = system_of(machdyn.Model(bodies=(block("m1", 10.0, 0.0),), joints=(
+        machdyn.SpringJoint("s", "ground", "m1", (0, 0, 0),
+                            LinearLaw((1e6, 1e6, 0, 1e6, 1e6, 1e6), (0, 0, 100.0, 0, 0, 0))),),
+        gravity=(0, 0, 0)))
+    roots = complex_modes(one, Damping()).real_roots
+    assert roots.size == 2 and roots[0] == pytest.approx(-10.0, rel=1e-12)
+    assert abs(roots[1]) < 1e-9

@@ -381,15 +381,35 @@ class ComplexModes:
 
 def complex_modes(system: System, damping: Damping, modes=None, cr=None,
                   n: int | None = None) -> ComplexModes:
-    """Complex modes of ``(M_r, C_r, K_r)``, dense, from the first-order form
+    """Complex modes of ``(M_r, C_r, K_r)``: the roots of
+    ``(lambda^2 M + lambda C + K) q = 0``, dense.
 
-        [[0, I], [-K, -C]] z = lambda [[I, 0], [0, M]] z,   z = [q; lambda q],
+    **Well-scaled form.** The pencil ``[[0, I], [-K, -C]] z = lambda [[I, 0], [0, M]] z``
+    loses up to seven digits on the higher modes where joints are stiff or DOF carry no
+    mass (its infinite eigenvalues and its scale spread of 1e12). It is solved instead in
+    the inverse form about a shift ``sigma``: with ``mu = 1 / (lambda - sigma)``,
+    ``Q(sigma) = K + sigma C + sigma^2 M = L L'`` (Cholesky) and ``x = L'^-1 p``,
 
-    which is ``(lambda^2 M + lambda C + K) q = 0`` (scipy.linalg.eig of the 2n pencil;
-    massless DOF give infinite eigenvalues and are dropped). ``cr`` may pass ``C_r``;
-    ``modes`` is needed for a modal part. ``n`` keeps the lowest ``n`` modes.
+        mu^2 p + mu L^-1 (C + 2 sigma M) L'^-1 p + L^-1 M L'^-1 p = 0,
+
+    a standard eigenproblem of size 2n (balanced, LAPACK geev) whose largest ``mu`` are
+    the lowest modes, accurate relative to the lowest mode whatever the stiffest part is,
+    as :func:`machdyn.analysis.modal.modal`'s inverse form. DOF without mass give
+    ``mu = 0`` and drop out (below 1e-11 of the largest ``|mu|``, they are not resolved).
+    ``sigma`` is 0, or where there are free motions the lowest elastic undamped circular
+    frequency, which makes ``Q(sigma)`` positive definite by structure.
+
+    **Refinement.** Each eigenvalue is then the root nearest it of the quadratic
+    Rayleigh functional ``(x' M x) l^2 + (x' C x) l + x' K x = 0`` (the unconjugated
+    transpose: the problem is complex symmetric), whose error is of second order in the
+    eigenvector's: damped frequencies and damping ratios come to about 1e-13 relative
+    (docs/validation.md).
+
+    ``cr`` may pass ``C_r``; ``modes`` (undamped) is needed for a modal part. ``n`` keeps
+    the lowest ``n`` modes.
     """
     from ..mechanism import free_motions
+    from .modal import UNRESOLVED, _complement, modal
 
     mr, kr = system.reduced()
     size = kr.shape[0]
@@ -398,30 +418,88 @@ def complex_modes(system: System, damping: Damping, modes=None, cr=None,
                            f"{COMPLEX_MODES_MAX_DOF}")
     if cr is None:
         cr = reduced_damping(system, damping, modes)
-    dense = [x.toarray() if sp.issparse(x) else np.asarray(x, dtype=float)
-             for x in (mr, kr, cr)]
-    m, k, c = dense
+    m, k, c = (x.toarray() if sp.issparse(x) else np.asarray(x, dtype=float)
+               for x in (mr, kr, cr))
     free = system.free or free_motions(system)
-    held = system.coordinates(free.massless)
-    if held.shape[1]:
-        k = k + held @ held.T
-    eye, zero = np.eye(size), np.zeros((size, size))
-    a = np.block([[zero, eye], [-k, -c]])
-    b = np.block([[eye, zero], [zero, m]])
-    lam, vec = la.eig(a, b)
-    finite = np.isfinite(lam)
-    lam, vec = lam[finite], vec[:, finite]
-    scale = np.abs(lam).max(initial=1.0)
-    tol = 1e-10 * scale
-    real = np.abs(lam.imag) <= tol
-    real_roots = np.sort(lam[real].real)
-    up = lam.imag > tol
-    lam, vec = lam[up], vec[:size, up]
+    rigid, held = system.coordinates(free.basis), system.coordinates(free.massless)
+    sigma, basis, n_zero = 0.0, None, 0
+    if rigid.shape[1] or held.shape[1]:
+        undamped = modes if modes is not None and np.any(~modes.rigid) else modal(
+            system, n=free.count + 1, label=False)
+        elastic = undamped.omega[~undamped.rigid]
+        w1 = float(elastic[0]) if elastic.size else 1.0
+        # free motions that no damper acts on (R' C R, 1/s for mass-orthonormal R, below
+        # 1e-10 of the lowest elastic circular frequency; massless ones with C H = 0 to
+        # round-off of C) are roots at 0, twice, and every other eigenvector is
+        # mass-orthogonal to them: deflated exactly. Damped free motions stay, with a shift.
+        g, u = np.linalg.eigh(0.5 * (rigid.T @ c @ rigid + (rigid.T @ c @ rigid).T)) \
+            if rigid.shape[1] else (np.zeros(0), np.zeros((0, 0)))
+        still = g <= 1e-10 * w1
+        r_u = rigid @ u[:, still]
+        h_u = held[:, np.linalg.norm(c @ held, axis=0) <= 1e-12 * max(
+            np.linalg.norm(c), np.finfo(float).tiny)] if held.shape[1] else held
+        n_zero = 2 * r_u.shape[1]
+        if r_u.shape[1] or h_u.shape[1]:
+            basis = _complement(m, r_u, h_u)
+            m, k, c = (basis.T @ a @ basis for a in (m, k, c))
+        if r_u.shape[1] < rigid.shape[1] or h_u.shape[1] < held.shape[1]:
+            sigma = w1
+    dim = k.shape[0]
+    q = k + sigma * c + sigma**2 * m
+    try:
+        low = la.cholesky(0.5 * (q + q.T), lower=True)
+    except la.LinAlgError:
+        raise MachdynError("complex modes: K + sigma C + sigma^2 M is not positive definite "
+                           "(a free motion that the structure does not show?)") from None
+
+    def inner(a):  # L^-1 a L'^-1
+        t = la.solve_triangular(low, a, lower=True)
+        t = la.solve_triangular(low, t.T, lower=True)
+        return 0.5 * (t + t.T)
+
+    mt, ct = inner(m), inner(c + 2 * sigma * m)
+    eye, zero = np.eye(dim), np.zeros((dim, dim))
+    mu, vec = np.linalg.eig(np.block([[zero, eye], [-mt, -ct]]))
+    big = np.abs(mu) > UNRESOLVED * np.abs(mu).max(initial=0.0)
+    mu, vec = mu[big], vec[:dim, big]
+    x = la.solve_triangular(low, vec, lower=True, trans="T")
+    lam = sigma + 1.0 / mu
+    # LAPACK returns real eigenvalues of a real matrix with a zero imaginary part exactly
+    real = mu.imag == 0
+    real_roots = np.sort(np.concatenate(
+        [np.zeros(n_zero), _refined(lam[real], x[:, real], m, c, k).real]))
+    up = mu.imag < 0                    # Im(1 / mu) > 0: the upper one of each pair
+    lam, x = _refined(lam[up], x[:, up], m, c, k), x[:, up]
+    if basis is not None:
+        x = basis @ x
     order = np.argsort(lam.imag)
-    lam, vec = lam[order], vec[:, order]
+    lam, x = lam[order], x[:, order]
     if n is not None:
-        lam, vec = lam[:n], vec[:, :n]
+        lam, x = lam[:n], x[:, :n]
     wn = np.abs(lam)
-    shapes = np.asarray(system.expand(vec))
+    shapes = np.asarray(system.expand(x))
     return ComplexModes(lam.imag / (2 * np.pi), wn / (2 * np.pi), -lam.real / wn, lam,
                         shapes, real_roots)
+
+
+def _refined(lam: np.ndarray, x: np.ndarray, m, c, k) -> np.ndarray:
+    """Each ``lam[j]`` replaced by the root nearest it of the quadratic Rayleigh functional
+    ``(x' M x) l^2 + (x' C x) l + (x' K x) = 0`` of its vector ``x[:, j]`` (unconjugated:
+    ``M``, ``C`` and ``K`` are real symmetric). The error of the root is of second order in
+    the vector's error. A root that moved by more than 1e-6 of ``|lam|`` (a vector whose
+    ``x' M x`` vanishes, as for a DOF with next to no mass) keeps the first value."""
+    if not lam.size:
+        return lam
+    a = np.einsum("ij,ij->j", x, m @ x)
+    b = np.einsum("ij,ij->j", x, c @ x)
+    cc = np.einsum("ij,ij->j", x, k @ x)
+    with np.errstate(all="ignore"):
+        disc = np.sqrt(b * b - 4 * a * cc + 0j)
+        # the two roots without cancellation: q = -(b + s disc) / 2, roots q / a, cc / q
+        s = np.where(np.abs(b + disc) >= np.abs(b - disc), 1.0, -1.0)
+        qq = -0.5 * (b + s * disc)
+        roots = np.stack([qq / a, cc / qq])
+    near = roots[np.argmin(np.abs(roots - lam), axis=0), np.arange(lam.size)]
+    good = np.isfinite(near) & (np.abs(near - lam) <= 1e-6 * np.abs(lam))
+    out = np.where(good, near, lam)
+    return np.where(lam.imag == 0, out.real + 0j, out) if np.iscomplexobj(lam) else out

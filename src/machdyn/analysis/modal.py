@@ -131,14 +131,20 @@ def eigensolve(kr, mr, n: int, rigid_r: np.ndarray,
         opinv = None
         if factor is not None and r == 0:  # K is factorised already: (K - 0 M)^-1
             opinv = spla.LinearOperator(kr.shape, matvec=factor.solve, dtype=float)
-        lam, vec = spla.eigsh(kr.tocsc(), k=n + r, M=mr.tocsc(), sigma=sigma, which="LM",
-                              OPinv=opinv)
-        if r:  # drop the r vectors in the span of the known free motions
-            overlap = np.linalg.norm(rigid_r.T @ (mr @ vec), axis=0)
-            keep = np.sort(np.argsort(overlap)[: n])
-            lam, vec = lam[keep], vec[:, keep]
+        # a fixed start vector, so that the result does not change from run to run (a
+        # random one moved a nearly repeated pair of a 9,384-DOF grid by 2e-7), and a few
+        # pairs beyond those wanted, which converge last and are dropped
+        v0 = np.random.default_rng(0).standard_normal(size)
+        extra = min(4, size - 2 - (n + r))
+        lam, vec = spla.eigsh(kr.tocsc(), k=n + r + extra, M=mr.tocsc(), sigma=sigma,
+                              which="LM", OPinv=opinv, v0=v0)
         order = np.argsort(lam)
         lam, vec = lam[order], vec[:, order]
+        if r:  # drop the r vectors in the span of the known free motions
+            overlap = np.linalg.norm(rigid_r.T @ (mr @ vec), axis=0)
+            keep = np.sort(np.argsort(overlap)[: n + extra])
+            lam, vec = lam[keep], vec[:, keep]
+        lam, vec = lam[:n], vec[:, :n]
         vec = vec / np.sqrt(np.einsum("ij,ij->j", vec, mr @ vec))
         return lam, vec, "sparse (ARPACK shift-invert)"
     k = kr.toarray() if sp.issparse(kr) else np.asarray(kr)

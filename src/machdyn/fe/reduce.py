@@ -100,7 +100,8 @@ def reduce_mesh(mesh: SolidMesh, material, interfaces: Sequence[Interface],
         inertia=rigid.inertia, node_sets=sets, surface=mesh.surface(), patches=patches,
         source=f"{mesh.source} (Craig-Bampton: {len(interfaces)} interface points, "
                f"{cb.n_modes - cb.n_corrections} fixed-interface modes"
-               + (f", {cb.n_corrections} inertia corrections)" if cb.n_corrections else ")"))
+               + (f", {cb.n_corrections} inertia corrections)" if cb.n_corrections else ")")
+               + (f"; {cb.note}" if cb.note else ""))
     check_reduced(body, where=mesh.source)
     return Reduction(body, cb, coupled, mesh)
 
