@@ -1,8 +1,20 @@
+import importlib.util
 import os
 
 import pytest
 
 import machdyn
+
+
+def pytest_collection_modifyitems(config, items):
+    """Tests marked ``nastran`` need pyNastran, the ``nastran`` extra (it holds numpy below
+    2, so the default install has none): they skip without it, saying what to install."""
+    if importlib.util.find_spec("pyNastran") is not None:
+        return
+    skip = pytest.mark.skip(reason="needs pyNastran: pip install 'machdyn[nastran]'")
+    for item in items:
+        if "nastran" in item.keywords:
+            item.add_marker(skip)
 
 
 @pytest.fixture(scope="session", autouse=True)

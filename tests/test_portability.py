@@ -297,3 +297,26 @@ def test_complex_modes_of_free_motions_undamped_and_damped():
     roots = complex_modes(one, Damping()).real_roots
     assert roots.size == 2 and roots[0] == pytest.approx(-10.0, rel=1e-12)
     assert abs(roots[1]) < 1e-9
+
+
+# ---------------------------------------------------------------- the nastran extra
+def test_nastran_files_without_pynastran_name_the_extra(tmp_path, monkeypatch):
+    """pyNastran is an extra (it requires numpy < 2): without it, a Nastran file is refused
+    with the file named and the command that installs it, not an ImportError."""
+    import sys
+
+    from machdyn.errors import ModelError
+    from machdyn.io import nastran
+
+    for name in [m for m in sys.modules if m == "pyNastran" or m.startswith("pyNastran.")]:
+        monkeypatch.delitem(sys.modules, name)
+    monkeypatch.setitem(sys.modules, "pyNastran", None)   # import pyNastran -> ImportError
+    punch = tmp_path / "body.pch"
+    punch.write_text("DMIG    KAAX           0       6       2       0\n")
+    op4 = tmp_path / "body.op4"
+    op4.write_text("not read\n")
+    for read, path in ((nastran.read_bulk, punch), (nastran.op4_matrices, op4)):
+        with pytest.raises(ModelError) as info:
+            read(path)
+        text = str(info.value)
+        assert text.startswith(f"{path}: ") and "pip install 'machdyn[nastran]'" in text

@@ -28,6 +28,26 @@ MASS_NAMES = ("MAAX", "MAA", "MAX")
 COMPANION_SUFFIXES = (".asm", ".pch", ".bdf", ".dat", ".blk", ".nas")
 
 
+#: What to install for Nastran files: pyNastran is an extra, because pyNastran 1.4 requires
+#: numpy < 2 and would hold every user on numpy 1.
+EXTRA = "pip install 'machdyn[nastran]'"
+
+
+def _pynastran(path, part: str):
+    """pyNastran's reader module for ``part`` ("bdf" or "op4"), or a ModelError naming the
+    file and the extra to install."""
+    import importlib
+
+    name = {"bdf": "pyNastran.bdf.bdf", "op4": "pyNastran.op4.op4"}[part]
+    try:
+        return importlib.import_module(name)
+    except ImportError as exc:
+        _fail(str(path), "reading Nastran files (punch DMIG, bulk data, OP4) needs pyNastran, "
+                         f"which is not installed ({exc}); install it with {EXTRA} (it "
+                         "requires numpy < 2), or give the matrices as a bundle of .npz or "
+                         "Matrix Market files (docs/modal-bodies.md)")
+
+
 @dataclass(frozen=True)
 class Labelled:
     """A matrix given entry by entry with the label of its row and column.
@@ -85,7 +105,7 @@ def read_bulk(path: str | Path):
         _fail(str(path), f"cannot read the Nastran file: {exc.strerror or exc}")
     if b"\x00" in head:
         _fail(str(path), "is a binary file, not Nastran bulk data (DMIG, GRID cards) in text")
-    from pyNastran.bdf.bdf import BDF
+    BDF = _pynastran(path, "bdf").BDF  # noqa: N806  (pyNastran's class)
 
     upper = head.upper()
     source: object = str(path)
@@ -223,7 +243,7 @@ def op4_matrices(path: str | Path) -> dict:
     path = Path(path)
     if not path.is_file():
         _fail(str(path), "the OP4 file does not exist")
-    from pyNastran.op4.op4 import read_op4
+    read_op4 = _pynastran(path, "op4").read_op4
 
     try:
         raw = read_op4(str(path), debug=None)
