@@ -1,4 +1,4 @@
-"""Sweep figures: file names, readable legends, colour bars, clean numbers, lift-off band,
+"""Sweep figures: file names, readable legends, colour bars, clean numbers, lift-off marks,
 PNG bytes, and no pyplot / no backend switch. Built on small synthetic results."""
 
 import dataclasses
@@ -28,7 +28,9 @@ JOINTS = (("y_guides", "y_carriage_1", "carriage"), ("y_guides", "y_carriage_2",
 
 def synthetic(axes: dict, n_modes: int = 3, ideal: bool = True) -> SweepResult:
     """A SweepResult over the full grid of ``axes`` (last axis fastest), smooth made-up
-    frequencies and joint states; carriage y_carriage_2 has a negative load at X > 0.2 m."""
+    frequencies and joint states; carriage y_carriage_2 has a negative load (a pull, its
+    balls all in contact) at X > 0.2 m, y_carriage_1 a positive one but only 3/4 of its
+    balls in contact at X < -0.25 m; the x guides have a law without lift-off (NaN)."""
     names = tuple(axes)
     poses = np.array(list(itertools.product(*(np.asarray(v, float) for v in axes.values()))))
     poses = poses.reshape(-1, len(names))
@@ -40,13 +42,17 @@ def synthetic(axes: dict, n_modes: int = 3, ideal: bool = True) -> SweepResult:
     load = np.column_stack([4000 + 2000 * x, 1500 - 6000 * x + 800 * z, 3000 + 100 * z,
                             3000 - 100 * z, -200 + 50 * x, 10 + 0 * x])
     k = 9e8 + 1e8 * np.tanh(load / 4000)
+    contact = np.full(load.shape, np.nan)
+    contact[:, :2] = 1.0
+    contact[x < -0.25, 0] = 0.75
     fields = dict(
         axes=names, poses=poses, stiffness=Stiffness.LOAD, fixed={"Y": 0.0},
         frequency_hz=freq, labels=tuple(LABELS[:n_modes] for _ in range(n)),
         mode_index=np.tile(np.arange(n_modes), (n, 1)), mac=np.ones((n, n_modes)),
         joint_names=tuple(j[1] for j in JOINTS), joint_groups=tuple(j[0] for j in JOINTS),
         joint_kinds=tuple(j[2] for j in JOINTS), load_N=load, stiffness_N_per_m=k,
-        lateral_stiffness_N_per_m=0.8 * k, iterations=np.full(n, 3))
+        lateral_stiffness_N_per_m=0.8 * k, iterations=np.full(n, 3),
+        contact_fraction=contact)
     ideal_hz = freq * (1 + 0.004 + 0.002 * x[:, None]) if ideal else None
     known = {f.name for f in dataclasses.fields(SweepResult)}
     if "frequency_ideal_hz" in known:
@@ -175,20 +181,51 @@ def test_numbers_print_clean(case, request):
             assert not any("e-17" in s or "e\u221217" in s for s in tick_labels(ax))
 
 
-def test_lift_off_band(one_axis, two_axis):
-    for figs in (one_axis, two_axis):
-        fig = figs["carriage_loads.png"]
-        all_text = texts(fig)
-        notes = [t for t in all_text if "lifted off" in t and "lift-off" in t]
-        assert len(notes) == 2  # one in each guide's panel
-        y_panel, x_panel = fig.axes
-        assert "load < 0" in y_panel.get_title() and "load < 0" not in x_panel.get_title()
-        assert y_panel.get_ylim()[0] < 0 < y_panel.get_ylim()[1]
-        assert x_panel.get_ylim()[0] < 0  # the band shows even without a negative load
-        assert y_panel.get_ylabel() == "normal load (kN)"
-    stiff = one_axis["carriage_stiffness.png"]
+def _crosses(ax) -> list:
+    return [ln for ln in ax.get_lines() if ln.get_marker() == "x"]
+
+
+@pytest.mark.parametrize("axes", [{"X": X}, {"X": X, "Z": Z}])
+def test_lift_off_is_marked_where_the_preload_is_used_up_not_at_a_pull(axes):
+    """A pull (negative load) is no lift-off: nothing marks y_carriage_2's pull at
+    X > 0.2 m, and no band below zero says it is a risk. Crosses mark exactly the poses
+    where a carriage's balls are out of contact (y_carriage_1 at X < -0.25 m, compressed),
+    at its own load and stiffness, with a legend that says what they mean; the x guides'
+    panel says their law has no lift-off."""
+    from matplotlib.patches import Polygon, Rectangle
+
+    from machdyn.report.joint_plots import LIFTED_LABEL, NO_LIFT_OFF_TEXT
+
+    res = synthetic(axes)
+    figs = sweep_figures(res)
+    fig = figs["carriage_loads.png"]
+    assert not any("risk" in t for t in texts(fig))
+    y_panel, x_panel = fig.axes
+    lifted = res.contact_fraction[:, 0] < 1
+    n_lift = int(lifted.sum())
+    assert n_lift and not np.any(lifted & (res.load_N[:, 0] < 0))
+    assert f"preload used up at {n_lift} of {len(res.poses)} poses" in y_panel.get_title()
+    assert NO_LIFT_OFF_TEXT in x_panel.get_title() and "preload" not in x_panel.get_title()
+    (mark,) = _crosses(y_panel)
+    assert mark.get_xdata() == pytest.approx(res.poses[lifted, 0])
+    assert mark.get_ydata() == pytest.approx(res.load_N[lifted, 0] / 1e3)
+    assert _crosses(x_panel) == []
+    assert LIFTED_LABEL in [t.get_text() for t in y_panel.get_legend().get_texts()]
+    # the zero line between compression and pull is in view, nothing is shaded below it
+    assert y_panel.get_ylim()[0] < 0 < y_panel.get_ylim()[1]
+    for ax in fig.axes:
+        shaded = [p for p in ax.patches if isinstance(p, (Polygon, Rectangle))
+                  and p.get_alpha() is not None and p.get_alpha() < 0.2
+                  and p.get_path().get_extents().y1 <= 0.0 + 1e-12]
+        assert shaded == []
+    assert y_panel.get_ylabel() == "normal load (kN)"
+    stiff = figs["carriage_stiffness.png"]
     assert {a.get_ylabel() for a in stiff.axes} == {"normal stiffness (N/µm)",
                                                     "lateral stiffness (N/µm)"}
+    normal = stiff.axes[0]
+    (mark,) = _crosses(normal)
+    assert mark.get_ydata() == pytest.approx(res.stiffness_N_per_m[lifted, 0] / 1e6)
+    assert _crosses(stiff.axes[2]) == []  # the x guides
 
 
 def test_screws(one_axis):
@@ -220,7 +257,7 @@ def test_incomplete_grid_and_single_pose_still_draw():
         mode_index=res.mode_index[keep], mac=res.mac[keep], load_N=res.load_N[keep],
         stiffness_N_per_m=res.stiffness_N_per_m[keep],
         lateral_stiffness_N_per_m=res.lateral_stiffness_N_per_m[keep],
-        iterations=res.iterations[keep])
+        iterations=res.iterations[keep], contact_fraction=res.contact_fraction[keep])
     object.__setattr__(sub, "frequency_ideal_hz", None)
     figs = sweep_figures(sub)
     assert len(colourbars(figs["frequency_map_curve1.png"])) == 1

@@ -530,3 +530,47 @@ def test_rating_warnings_name_a_rotary_axis_in_degrees():
         assert np.argmax(np.abs(res.load_N[:, k])) == 1 and abs(res.load_N[1, k]) > 100.0
         assert f"carriage {res.joint_names[k]!r}" in text
         assert text.endswith("at A = 10 deg, S = 0.1 m)"), text
+
+
+TWO_CARRIAGES = """
+machdyn: 1
+gravity: [0, 0, 0]
+bodies:
+  slide: {type: rigid, mass: 20, com: [0, 0, 0.05], inertia: [0.1, 0.1, 0.1]}
+axes:
+  X: {direction: [1, 0, 0], min: -0.2, max: 0.2, moves: slide}
+joints:
+  - name: rail
+    type: linear_guide
+    rail_body: ground
+    carriage_body: slide
+    direction: [1, 0, 0]
+    normal: [0, 0, 1]
+    carriages:
+      - {name: c1, at: [0, -0.1, 0]}
+      - {name: c2, at: [0, 0.1, 0]}
+    law: {type: hertz, ball_diameter: 6.35e-3, conformity: 0.54, balls: 40,
+          contact_angle_deg: 45, preload: 1800}
+  - {name: screw, type: ball_screw, screw_body: ground, nut_body: slide,
+     direction: [1, 0, 0], nut: [0, 0, 0], bearing: [-0.4, 0, 0], stiffness: 2.0e8}
+points:
+  p: {body: slide, at: [0, 0, 0]}
+"""
+
+
+@pytest.mark.parametrize("fraction, contact", [(-1.01, 0.5), (-0.99, 1.0), (-0.5, 1.0),
+                                               (0.99, 1.0), (1.01, 0.5)])
+def test_a_carriage_lifts_off_where_its_preload_is_used_up(fraction, contact):
+    """Two four-row Hertz carriages (on two rails) preloaded with P = 1800 N (opposed
+    rows), each under a pure normal load L: the upper rows (pull) or the lower rows
+    (compression) lose contact at |L| = 2^(3/2) P = 5091 N (docs/joint-laws.md), not at
+    L = 0: a pull of half that keeps every ball in contact. The sweep reports the fraction
+    of the balls in contact; the screw has none (NaN)."""
+    model = machdyn.loads(TWO_CARRIAGES)
+    load = fraction * 2**1.5 * 1800.0  # each; compression positive: the force points down
+    res = sweep(model, grid({"X": [-0.1, 0.1]}), n=2, loads={"p": [0, 0, -2 * load]})
+    for name in ("c1", "c2"):
+        k = res.joint_names.index(name)
+        np.testing.assert_allclose(res.load_N[:, k], load, rtol=1e-9)
+        np.testing.assert_array_equal(res.contact_fraction[:, k], contact)
+    assert np.isnan(res.contact_fraction[:, res.joint_names.index("screw")]).all()

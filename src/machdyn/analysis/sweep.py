@@ -328,6 +328,7 @@ def _summarise(structure: Structure, poses, options: PoseOptions, references, ex
                                                 options.stiffness, options.gravity,
                                                 options.loads, basis=options.basis)
     out = []
+    laws = {j.name: getattr(j, "law", None) for j in structure.model.joints}
     for i, (q, refs) in enumerate(zip(poses, references)):
         r = _evaluate(structure, [q], options)[0]
         links = tuple(pose_mac(shapes_of[tuple(ref)], r, structure.M) for ref in refs)
@@ -335,7 +336,7 @@ def _summarise(structure: Structure, poses, options: PoseOptions, references, ex
             shapes_of[("chunk", i)] = r
         out.append(dataclasses.replace(
             r, shapes=None, links=links, frames=None, rotations=(),
-            joints=tuple(map(JointSummary.of, r.joints)),
+            joints=tuple(JointSummary.of(j, laws.get(j.joint)) for j in r.joints),
             labels=label_modes(structure, r.shapes, r.omega2, r.frames)))
         if progress:
             progress(len(out))
@@ -345,8 +346,11 @@ def _summarise(structure: Structure, poses, options: PoseOptions, references, ex
 @dataclass(frozen=True)
 class JointSummary:
     """What a sweep keeps of a joint state (:class:`~machdyn.analysis.operating.JointState`)
-    at each pose: its names, kind, load (N) and normal and lateral stiffness (N/m). A
-    summary travels from a worker as a few numbers, not as its 6x6 tangent."""
+    at each pose: its names, kind, load (N), normal and lateral stiffness (N/m) and, for a
+    carriage whose law has preloaded rolling elements (``approaches``, the Hertz law), the
+    fraction of them in contact (1 while the preload holds, less where it is used up; NaN
+    for other laws, which have no lift-off, and where the state is unknown). A summary
+    travels from a worker as a few numbers, not as its 6x6 tangent."""
 
     name: str
     joint: str
@@ -354,11 +358,16 @@ class JointSummary:
     load_N: float
     stiffness_N_per_m: float
     lateral_stiffness_N_per_m: float
+    contact_fraction: float = math.nan
 
     @classmethod
-    def of(cls, j: JointState) -> JointSummary:
+    def of(cls, j: JointState, law=None) -> JointSummary:
+        contact = math.nan
+        approaches = getattr(law, "approaches", None)
+        if approaches is not None and j.kind == "carriage" and np.all(np.isfinite(j.delta)):
+            contact = float(np.mean(approaches(j.delta) > 0.0))
         return cls(j.name, j.joint, j.kind, j.load_N, j.stiffness_N_per_m,
-                   j.lateral_stiffness_N_per_m)
+                   j.lateral_stiffness_N_per_m, contact)
 
 
 def _summarise_task(task: tuple) -> list[PoseResult]:
@@ -419,6 +428,10 @@ class SweepResult:
 
     Joint arrays are ``[pose, joint]`` in the order of ``joint_names``; ``load_N`` is NaN at
     a pose without static solution (a mechanism with ideal or linear joints under load).
+    ``contact_fraction`` is, for a carriage whose law has preloaded rolling elements (the
+    Hertz law), the fraction of them in contact: 1 while the preload holds, below 1 where
+    it is used up (balls lift off their grooves); NaN for laws without lift-off
+    (constant stiffness) and where the state is unknown.
     """
 
     axes: tuple[str, ...]
@@ -437,6 +450,7 @@ class SweepResult:
     lateral_stiffness_N_per_m: np.ndarray
     iterations: np.ndarray
     min_mac: np.ndarray | None = None
+    contact_fraction: np.ndarray | None = None
     n_rigid: np.ndarray | None = None
     mechanisms: tuple[tuple[str, ...], ...] | None = None
     warnings: tuple[str, ...] = ()
@@ -862,6 +876,8 @@ def collect(axes: tuple[str, ...], structure: Structure, results: list[PoseResul
         lateral_stiffness_N_per_m=np.array([[j.lateral_stiffness_N_per_m for j in r.joints]
                                             for r in results]),
         iterations=np.array([r.iterations for r in results]),
+        contact_fraction=np.array([[getattr(j, "contact_fraction", math.nan) for j in r.joints]
+                                   for r in results], dtype=float).reshape(load.shape),
         min_mac=macs.min(axis=0), n_rigid=np.array([r.n_rigid for r in results]),
         mechanisms=tuple(r.mechanisms for r in results), warnings=warnings,
         refined_poses=refined_poses, mac_threshold=mac_threshold,

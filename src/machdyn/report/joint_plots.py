@@ -3,9 +3,14 @@
 Everything is drawn against the first varying axis. A one-axis sweep has one line per
 carriage (or screw). With more varying axes a line per carriage and value of Z would be
 unreadable, so each carriage gets a band from the min to the max over all the other axes at
-each position of the first: the lower edge of a load band is what decides lift-off, and the
-band's width says how much the other axes matter. Carriages are grouped one panel per guide
-(``joint_groups``).
+each position of the first: the band's width says how much the other axes matter.
+Carriages are grouped one panel per guide (``joint_groups``).
+
+A negative normal load is a pull on the carriage (normal on a vertical face, under a
+hanging mass): it is not lift-off. Lift-off is where the carriage's law says its preload
+is used up, some of its balls out of contact (``SweepResult.contact_fraction`` below 1, at
+any load and sign, lateral loads and moments included); it is marked at those poses only.
+A constant-stiffness law has no lift-off, and its guide's panel says so.
 """
 
 from __future__ import annotations
@@ -30,10 +35,10 @@ from ._figures import (
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-#: text of the band below zero load
-LIFT_OFF_TEXT = "load < 0: carriage lifted off its rail (lift-off risk)"
-#: legend entry of the crosses that mark a negative carriage load on the stiffness figure
-LIFTED_LABEL = "load < 0 (lifted off)"
+#: legend entry of the crosses at the poses where a carriage's preload is used up
+LIFTED_LABEL = "preload used up: balls out of contact (lift-off)"
+#: a guide whose law has no lift-off (constant stiffness)
+NO_LIFT_OFF_TEXT = "constant-stiffness law: no lift-off modelled"
 #: line styles cycled with the colours, so that coinciding lines stay visible
 LINE_STYLES = ("-", "--", "-.", ":")
 
@@ -91,11 +96,24 @@ def _draw(ax, lay: PoseLayout, data: np.ndarray, i: int, label: str, legend: dic
     return xs, lo, hi
 
 
-def _mark_lift_off(ax, xs, ys, lifted, legend: dict) -> None:
-    """Black crosses at the positions where a carriage's load is negative."""
-    if np.any(lifted):
+def _contact(result) -> np.ndarray | None:
+    """``contact_fraction[pose, joint]`` of the result (None if it has none)."""
+    c = getattr(result, "contact_fraction", None)
+    return None if c is None else np.asarray(c, dtype=float)
+
+
+def _lifted(contact: np.ndarray | None, j: int) -> np.ndarray | None:
+    """Poses at which carriage ``j``'s preload is used up (some balls out of contact)."""
+    return None if contact is None else contact[:, j] < 1.0  # NaN (no lift-off): False
+
+
+def _mark_lift_off(ax, lay: PoseLayout, ys, lifted, legend: dict) -> None:
+    """Crosses at the poses (each at its own value ``ys[pose]``) where a carriage's preload
+    is used up."""
+    if lifted is not None and np.any(lifted):
+        xs = lay.abscissa()
         (mark,) = ax.plot(xs[lifted], ys[lifted], ls="none", marker="x", ms=6, mew=1.3,
-                          color="k", zorder=5)
+                          color=LIFT_OFF, zorder=5)
         legend.setdefault(LIFTED_LABEL, mark)
 
 
@@ -105,64 +123,74 @@ def _legend(ax, legend: dict) -> None:
     legend_outside(ax, handles=list(legend.values()), labels=list(legend))
 
 
-def _lift_off_band(ax, lo: float, hi: float) -> None:
-    """A zero line, and below it a shaded band that says what a negative load means; the
-    band is always in view, so the distance of every load to lift-off can be read."""
+def _zero_line(ax, lo: float, hi: float) -> None:
+    """The zero line between compression and pull, always in view."""
     top, bottom = max(hi, 0.0), min(lo, 0.0)
     h = (top - bottom) or 1.0
-    y0 = min(bottom - 0.12 * h, -0.2 * h)
-    ax.set_ylim(y0, top + 0.08 * h)
-    ax.axhspan(y0, 0.0, color=LIFT_OFF, alpha=0.08, lw=0, zorder=0)
+    ax.set_ylim(bottom - 0.08 * h, top + 0.08 * h)
     ax.axhline(0.0, color="k", lw=0.9, zorder=1)
-    ax.annotate(LIFT_OFF_TEXT, xy=(0.01, y0), xycoords=ax.get_yaxis_transform(),
-                xytext=(2, 3), textcoords="offset points", ha="left", va="bottom",
-                fontsize=8, color="darkred",
-                bbox={"fc": "white", "ec": "none", "alpha": 0.7, "pad": 1.0})
 
 
 def _band_note(lay: PoseLayout) -> str:
     return f"; bands: min–max over {lay.others_text()}" if lay.two_axis else ""
 
 
+def _lift_off_note(load: np.ndarray, contact: np.ndarray | None, js: list[int],
+                   n_poses: int) -> str:
+    """What the guide's panel says of lift-off: at how many poses some carriage's preload
+    is used up, or that its law has none (every known state without a contact count)."""
+    if contact is None:
+        return ""
+    c = contact[:, js]
+    n_lift = int(np.any(c < 1.0, axis=1).sum())
+    if n_lift:
+        return f" (preload used up at {n_lift} of {n_poses} poses)"
+    known = np.isfinite(load[:, js])
+    if known.any() and np.all(np.isnan(c[known])):
+        return f" ({NO_LIFT_OFF_TEXT})"
+    return ""
+
+
 def carriage_loads_figure(result, lay: PoseLayout | None = None) -> Figure:
     """Compressive normal load (kN) of every carriage, one panel per guide (paper 000's
-    Fig 6), with the zero line and the lift-off band."""
+    Fig 6), with the zero line and crosses where a carriage's preload is used up."""
     lay = lay or layout(result)
     guides = carriage_guides(result)
     if not guides:
         return empty_figure("no carriages in this model")
     load = np.asarray(result.load_N, dtype=float)
+    contact = _contact(result)
     fig = new_figure(10.0, 2.7 * len(guides) + 1.0)
     axs = panel_grid(fig, len(guides), 1)
     for ax, (g, js) in zip(axs, guides.items()):
         legend: dict = {}
         for i, j in enumerate(js):
             _draw(ax, lay, load[:, j] / 1e3, i, result.joint_names[j], legend)
+        for j in js:
+            _mark_lift_off(ax, lay, load[:, j] / 1e3, _lifted(contact, j), legend)
         finite = load[:, js][np.isfinite(load[:, js])] / 1e3
-        _lift_off_band(ax, *((finite.min(), finite.max()) if finite.size else (0.0, 1.0)))
-        title = f"guide {g}: normal load of each carriage"
-        n_lift = int(np.any(load[:, js] < 0, axis=1).sum())
-        if n_lift:
-            title += f" (load < 0 at {n_lift} of {lay.n_poses} poses)"
+        _zero_line(ax, *((finite.min(), finite.max()) if finite.size else (0.0, 1.0)))
+        title = f"guide {g}: normal load of each carriage" + _lift_off_note(
+            load, contact, js, lay.n_poses)
         n_none = int(np.all(np.isnan(load[:, js]), axis=1).sum())
         if n_none:
             title += f" (no static solution at {n_none} poses)"
         style(ax, ylabel="normal load (kN)", title=title)
         _legend(ax, legend)
     axs[-1].set_xlabel(lay.label(lay.x))
-    fig.suptitle("carriage normal loads, compression positive" + _band_note(lay) + "\n"
-                 + lay.context, fontsize=10)
+    fig.suptitle("carriage normal loads, compression positive, pull negative (a pull is "
+                 "not lift-off)" + _band_note(lay) + "\n" + lay.context, fontsize=10)
     return fig
 
 
 def carriage_stiffness_figure(result, lay: PoseLayout | None = None) -> Figure:
     """Normal and lateral tangent stiffness (N/µm) of every carriage, one row per guide
-    (paper 000's Fig 7); crosses where the carriage's load is negative (lifted off)."""
+    (paper 000's Fig 7); crosses where the carriage's preload is used up."""
     lay = lay or layout(result)
     guides = carriage_guides(result)
     if not guides:
         return empty_figure("no carriages in this model")
-    load = np.asarray(result.load_N, dtype=float)
+    contact = _contact(result)
     parts = (("normal", np.asarray(result.stiffness_N_per_m, dtype=float)),
              ("lateral", np.asarray(result.lateral_stiffness_N_per_m, dtype=float)))
     fig = new_figure(12.0, 2.7 * len(guides) + 1.0)
@@ -171,8 +199,8 @@ def carriage_stiffness_figure(result, lay: PoseLayout | None = None) -> Figure:
         for (name, k), ax in zip(parts, axs[2 * r:2 * r + 2]):
             legend = {}
             for i, j in enumerate(js):
-                xs, lo, _ = _draw(ax, lay, k[:, j] / 1e6, i, result.joint_names[j], legend)
-                _mark_lift_off(ax, xs, lo, _series(lay, load[:, j])[1] < 0, legend)
+                _draw(ax, lay, k[:, j] / 1e6, i, result.joint_names[j], legend)
+                _mark_lift_off(ax, lay, k[:, j] / 1e6, _lifted(contact, j), legend)
             style(ax, ylabel=f"{name} stiffness (N/µm)", title=f"guide {g}: {name}")
         _legend(axs[2 * r + 1], legend)
     for ax in axs[-2:]:

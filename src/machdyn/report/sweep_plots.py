@@ -17,8 +17,9 @@ file                           what it shows
 ``frequency_map_curve{c}.png`` two or more axes: curve ``c``'s frequency over the first
                                two varying axes, colour bar in Hz
 ``carriage_loads.png``         normal load (kN) of every carriage, one panel per guide,
-                               zero line and lift-off band
-``carriage_stiffness.png``     normal and lateral stiffness (N/µm) of every carriage
+                               zero line, crosses where the law's preload is used up
+``carriage_stiffness.png``     normal and lateral stiffness (N/µm) of every carriage,
+                               the same crosses
 ``screws.png``                 axial stiffness (N/µm) and axial load (N, tension
                                positive) of every ball screw
 =============================  ==========================================================
