@@ -102,6 +102,31 @@ def test_sweep_over_two_axes_has_a_slice_per_value_of_the_second(gantry):
         ("Z = -0.2 m", [0, 2, 4]), ("Z = 0.2 m", [1, 3, 5])]
 
 
+@pytest.fixture(scope="module")
+def held_page(gantry):
+    """``report --axis Z=-0.2:0.2:5 --pose X=0.3``: every pose names X, which holds one
+    value; Z is the axis swept."""
+    from machdyn.analysis.sweep import grid
+
+    res = sweep(gantry, [{"X": 0.3} | p for p in grid({"Z": np.linspace(-0.2, 0.2, 5)})],
+                n=3, point="tcp")
+    assert res.axes == ("X", "Z")
+    return report.report_html(gantry, sweep=res, n_modes=3)
+
+
+def test_a_held_axis_is_not_the_abscissa_of_the_page(held_page):
+    """The page's plots are drawn against the swept axis Z, as the PNG figures are (they
+    were drawn against X = 0.3 m: every curve one column of dots); X is named as held."""
+    data = page_data(held_page)["sweep"]
+    assert data["xlabel"] == "Z (m)"
+    assert data["x"] == pytest.approx(np.linspace(-0.2, 0.2, 5))
+    assert [(s["label"], s["poses"]) for s in data["slices"]] == [("all poses",
+                                                                   [0, 1, 2, 3, 4])]
+    assert "5 poses over Z (others held at X = 0.3 m, Y = 0 m)" in held_page
+    ids = {c["id"] for c in data["charts"]}
+    assert {"frequencies", "carriage_loads", "point_stiffness"} <= ids
+
+
 def test_page_lists_every_warning_escaped(gantry):
     text = Path(gantry.source).read_text().replace("density: 3200", "density: 32")
     model = machdyn.loads(text, "gantry.yaml")
@@ -457,6 +482,28 @@ def test_simulate_out_writes_the_report(tmp_path, capsys):
     assert "Y = 0 m, X = -0.1 m, Z = 0 m" in page  # the pose at t = 0
     assert data["transient"]["playback"] is not None
     assert data["transient"]["x"][-1] == pytest.approx(0.2)
+
+
+def test_held_axis_page_draws_every_curve_across_the_swept_axis(browser, held_page,
+                                                                tmp_path):
+    """In the browser every drawn curve of the held-axis page spans the plot's width (was
+    one column of dots: zero width)."""
+    path = tmp_path / "report.html"
+    path.write_text(held_page, encoding="utf-8")
+    page, messages, _ = _open_report(browser, path)
+    try:
+        widths = page.evaluate("""() => Array.from(document.querySelectorAll(
+            "#charts svg[data-chart]")).map((s) => ({id: s.dataset.chart,
+            inner: s.querySelector("rect").getBBox().width,
+            widths: Array.from(s.querySelectorAll("path")).filter((p) =>
+                (p.getAttribute("d") || "").length > 10).map((p) => p.getBBox().width)}))""")
+        assert [w["id"] for w in widths][:2] == ["frequencies", "carriage_loads"]
+        for chart in widths:
+            assert chart["widths"], chart["id"]
+            assert min(chart["widths"]) > 0.8 * chart["inner"], chart
+        assert [m for m in messages if m[0] in ("error", "pageerror")] == []
+    finally:
+        page.close()
 
 
 @pytest.fixture

@@ -453,9 +453,22 @@ def _screw_meshes(inputs: ReportInputs, j: BallScrewJoint, mesh, marker: float) 
 
 # ------------------------------------------------------------------------------ plots
 
+def _sweep_axes(sweep) -> tuple[int | None, list[int], list[int]]:
+    """The sweep's abscissa (the first swept axis that takes more than one value, as the
+    PNG figures have it; None without axes), the other axes that vary, and the swept axes
+    that hold one value (a ``--pose`` given with ``--axis``), as column indices."""
+    from ._figures import layout
+
+    lay = layout(sweep)
+    varying = [k for k, lv in enumerate(lay.levels) if lv.size > 1]
+    x = lay.x
+    return x, [k for k in varying if k != x], [k for k in range(len(lay.levels))
+                                              if k not in varying and k != x]
+
+
 def _sweep_data(model: Model, sweep) -> dict | None:
-    """Series of the sweep's plots over its first axis, one slice per combination of the
-    other swept axes (display units: m, deg for rotary axes)."""
+    """Series of the sweep's plots over the first axis that varies, one slice per
+    combination of the other varying axes (display units: m, deg for rotary axes)."""
     if sweep is None:
         return None
     rotary = {a.name: a.rotary for a in model.axes}
@@ -465,14 +478,16 @@ def _sweep_data(model: Model, sweep) -> dict | None:
         if rotary.get(a):
             shown[:, k] = np.degrees(shown[:, k])
     axis_label = [f"{a} ({'deg' if rotary.get(a) else 'm'})" for a in sweep.axes]
+    x, others, _ = _sweep_axes(sweep)
+    xs = shown[:, x] if x is not None else np.arange(1.0, len(coords) + 1.0)
     slices: dict[tuple, list[int]] = {}
     for p in range(len(coords)):
-        slices.setdefault(tuple(np.round(shown[p, 1:], 9)), []).append(p)
+        slices.setdefault(tuple(np.round(shown[p, others], 9)), []).append(p)
     slice_list = []
     for key, idx in slices.items():
-        idx = sorted(idx, key=lambda p: shown[p, 0])
-        text = ", ".join(f"{a} = {v:g} {'deg' if rotary.get(a) else 'm'}"
-                         for a, v in zip(sweep.axes[1:], key)) or "all poses"
+        idx = sorted(idx, key=lambda p: xs[p])
+        text = ", ".join(f"{sweep.axes[k]} = {v:g} {'deg' if rotary.get(sweep.axes[k]) else 'm'}"
+                         for k, v in zip(others, key)) or "all poses"
         slice_list.append({"label": text, "poses": idx})
 
     def col(a):
@@ -534,8 +549,9 @@ def _sweep_data(model: Model, sweep) -> dict | None:
                        + [{"name": f"dynamic {d}", "group": i, "dash": True,
                            "y": col(np.asarray(sweep.dynamic_stiffness_N_per_m)[:, i] / 1e6)}
                           for i, d in enumerate("xyz")]})
-    return {"axes": list(sweep.axes), "xlabel": axis_label[0],
-            "x": col(shown[:, 0]), "slices": slice_list, "charts": charts,
+    return {"axes": list(sweep.axes),
+            "xlabel": axis_label[x] if x is not None else "pose number",
+            "x": col(xs), "slices": slice_list, "charts": charts,
             "n_poses": len(coords), "stiffness": sweep.stiffness.value}
 
 
@@ -686,9 +702,12 @@ def _summary_html(inputs: ReportInputs) -> str:
     sw = inputs.sweep
     sweep_text = ""
     if sw is not None:
-        sweep_text = (f"<p>sweep: {len(sw.poses)} poses over {_e(', '.join(sw.axes))}"
-                      + (f" (others held at {_e(pose_text(inputs.model, sw.fixed))})"
-                         if sw.fixed else "") + f"; {sw.n_modes} tracked modes, "
+        x, others, single = _sweep_axes(sw)
+        over = [sw.axes[k] for k in ([] if x is None else [x]) + others]
+        held = {sw.axes[k]: float(sw.poses[0][k]) for k in single} | dict(sw.fixed)
+        sweep_text = (f"<p>sweep: {len(sw.poses)} poses over {_e(', '.join(over) or 'no axis')}"
+                      + (f" (others held at {_e(pose_text(inputs.model, held))})"
+                         if held else "") + f"; {sw.n_modes} tracked modes, "
                       f"{_e(sw.stiffness.value)} joint stiffness</p>")
     return (f'<div class="grid3"><div><h3>bodies</h3>{bodies}</div>'
             f'<div><h3>joints</h3>{joints}</div><div><h3>axes</h3>{axes}'

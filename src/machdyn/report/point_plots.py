@@ -43,12 +43,14 @@ def _curves(result, lay, data):
         style(ax, None, f"{title} (N/µm)")
         ax.legend(fontsize=8, title="direction")
     style(axs[-1], lay.label(lay.x), None)
-    fig.suptitle(f"stiffness at {result.point} ({_context(result)})", fontsize=11)
+    fig.suptitle(f"stiffness at {result.point} ({_context(result)})\n{lay.context}",
+                 fontsize=10)
     return fig
 
 
 def _context(result) -> str:
-    return "dynamic: modal damping, modal superposition with the static residual"
+    return ("dynamic: modal damping, modal superposition with the static residual, "
+            "minimum at the resonance")
 
 
 def _map(result, lay, values, kind, d):
@@ -73,5 +75,5 @@ def _map(result, lay, values, kind, d):
         ax.set_title(f"lowest (▽) {z[j, i]:.4g} N/µm at {lay.value_text(lay.x, xv[i])}, "
                      f"{lay.value_text(lay.y, yv[j])}", fontsize=8.5)
     what = "static stiffness" if kind == "static" else "minimum dynamic stiffness"
-    fig.suptitle(f"{what} at {result.point} along {d}", fontsize=11)
+    fig.suptitle(f"{what} at {result.point} along {d}\n{lay.context}", fontsize=10)
     return fig
