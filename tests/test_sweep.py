@@ -574,3 +574,50 @@ def test_a_carriage_lifts_off_where_its_preload_is_used_up(fraction, contact):
         np.testing.assert_allclose(res.load_N[:, k], load, rtol=1e-9)
         np.testing.assert_array_equal(res.contact_fraction[:, k], contact)
     assert np.isnan(res.contact_fraction[:, res.joint_names.index("screw")]).all()
+
+
+def _supported_beam(elements: int):
+    """A 2 m steel bar (50 x 30 mm) that axis X moves along itself over two stiff springs
+    (1e10 N/m across, fixed in space at x = 0.3 and 1.45 m, held by a post on the ground):
+    each support slides along the beam, through its elements and across its nodes."""
+    return machdyn.loads(f"""
+machdyn: 1
+gravity: [0, 0, 0]
+materials:
+  steel: {{E: 210.0e9, nu: 0.3, density: 7850}}
+sections:
+  bar: {{type: rectangle, width: 0.05, height: 0.03}}
+bodies:
+  beam: {{type: beam, start: [0, 0, 0], end: [2, 0, 0], section: bar, material: steel,
+          orientation: [0, 0, 1], elements: {elements}}}
+  post: {{type: rigid, mass: 1, com: [1, 0, -0.5], inertia: [1, 1, 1]}}
+axes:
+  X: {{direction: [1, 0, 0], min: -0.5, max: 0.5, moves: beam}}
+joints:
+  - {{name: foot, type: fixed, bodies: [ground, post], at: [1, 0, -0.5]}}
+  - {{name: s1, type: spring, bodies: [beam, post], at: [0.3, 0, 0],
+     stiffness: [1e9, 1e10, 1e10, 1e3, 1e3, 1e3]}}
+  - {{name: s2, type: spring, bodies: [beam, post], at: [1.45, 0, 0],
+     stiffness: [1e9, 1e10, 1e10, 1e3, 1e3, 1e3]}}
+""")
+
+
+def test_frequency_slope_jumps_where_a_support_crosses_a_node_and_converges():
+    """Frequency against position is continuous but its slope jumps where a support
+    crosses an element node: the model is the beam split at the support (to round-off),
+    and which element is split changes there, so the split mesh's discretisation error
+    has a kink. Measured at X = 0.05 m (support s1 on the node at 0.25 m of 8, 16 and 32
+    elements): the largest jump of one-sided slopes (second-order quotients over 1e-4 m,
+    the same over 2e-4 m) among 10 tracked curves, over the largest slope, is 6.1e-3,
+    6.3e-5 and 2.2e-6 (docs/validation.md): large on a coarse mesh, falling fast."""
+    d, x0 = 1e-4, 0.05
+    jumps = []
+    for elements in (8, 16, 32):
+        res = sweep(_supported_beam(elements), grid({"X": x0 + d * np.arange(-2, 3)}), n=10)
+        f = res.frequency_hz  # [pose, curve], tracked by MAC across the five poses
+        left = (3 * f[2] - 4 * f[1] + f[0]) / (2 * d)
+        right = (-3 * f[2] + 4 * f[3] - f[4]) / (2 * d)
+        jumps.append(np.abs(right - left).max() / np.abs(left).max())
+    assert 3e-3 < jumps[0] < 1.2e-2, jumps   # measured 6.1e-3
+    assert 3e-5 < jumps[1] < 1.3e-4, jumps   # measured 6.3e-5
+    assert 1e-6 < jumps[2] < 4.4e-6, jumps   # measured 2.2e-6
