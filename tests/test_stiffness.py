@@ -301,3 +301,41 @@ def test_frf_and_sweep_commands_report_the_same_minimum(capsys):
     point = json.loads(capsys.readouterr().out)["poses"][0]["point"]
     for d, k in point["dynamic_stiffness_N_per_um"].items():
         assert frf[f"tcp:{d}"] == pytest.approx(k, rel=1e-6)
+
+
+def test_the_modal_peak_bound_holds_and_only_skips_minima_that_cannot_win(gantry):
+    """``ModalReceptance.peak_bound`` bounds |H| from above over a band (checked on 400
+    samples in each of 60 bands, direct and cross pairs); with it, the minima that cannot
+    be their channel's lowest are left out, and the minima found are the same."""
+    from machdyn.analysis.frf import Channel, modal_receptance, refined_minima
+    from machdyn.model.damping import Damping
+
+    st = machdyn.prepare(gantry)
+    system, _ = machdyn.linearised(st, machdyn.place(st, {"X": -0.4, "Y": 0.5}))
+    modes = machdyn.modal(system, n=12, label=False)
+    chans = [Channel("tcp", d) for d in "xyz"]
+    rec = modal_receptance(system, chans, damping=Damping.modal(0.02), modes=modes)
+    rng = np.random.default_rng(7)
+    lo = rng.uniform(0.0, 500.0, 60)
+    hi = lo + rng.uniform(0.01, 12.0, 60)
+    o, i = rng.integers(0, 3, 60), rng.integers(0, 3, 60)
+    top = rec.peak_bound(lo, hi, o, i)
+    for k in range(60):
+        h = rec.at(np.linspace(lo[k], hi[k], 400)).H[o[k], i[k]]
+        assert np.abs(h).max() <= top[k] * (1 + 1e-12)
+    lines = rec.at(np.linspace(0.0, 512.0, 257))
+    calls = []
+
+    def response(f):
+        calls.append(np.size(f))
+        return rec.at(f).H
+
+    free = refined_minima(lines, response, modes.frequency_hz)
+    n_free = sum(calls)
+    calls.clear()
+    pruned = refined_minima(lines, response, modes.frequency_hz, rec.peak_bound)
+    assert sum(calls) < n_free
+    for a, b in zip(free, pruned):
+        assert a.channel == b.channel
+        assert b.min_N_per_m == pytest.approx(a.min_N_per_m, rel=1e-12)
+        assert b.frequency_hz == pytest.approx(a.frequency_hz, rel=1e-9)

@@ -223,15 +223,16 @@ def frf(system: System, outputs, inputs=None, frequency_hz=None, *, method: str 
     if method == "modal":
         rec = modal_receptance(system, outs, ins, damping=damping, modes=modes,
                                residual=residual)
-        res, response = rec.at(f), (lambda x: rec.at(x).H)
+        res, response, bound = rec.at(f), (lambda x: rec.at(x).H), rec.peak_bound
     else:
+        bound = None
         res = _direct_frf(system, outs, ins, f, damping, modes)
 
         def response(x):
             return _direct_frf(system, outs, ins, x, damping, modes).H
     # the minimum dynamic stiffness at the resonance, not at the nearest line
     extra = () if modes is None else modes.frequency_hz[~modes.rigid]
-    return dataclasses.replace(res, minima=refined_minima(res, response, extra))
+    return dataclasses.replace(res, minima=refined_minima(res, response, extra, bound))
 
 
 @dataclass(frozen=True)
@@ -263,6 +264,26 @@ class ModalReceptance:
         if self.correction is not None:
             h = h + self.correction[:, :, None]
         return FRF(f, h, self.outputs, self.inputs, "modal", self.mode_hz, self.notes)
+
+    def peak_bound(self, f_lo, f_hi, o, i) -> np.ndarray:
+        """An upper bound of ``|H[o, i]|`` (m/N) over each band ``[f_lo, f_hi]`` (Hz; arrays
+        of bands and of output and input indices): every mode's term at its largest in
+        the band, ``|po pi| / min |w_r^2 - w^2 + i w c_r|`` (the minimum of a parabola in
+        ``w^2``), plus the residual. Infinite where an undamped mode lies in the band."""
+        ua = (2 * np.pi * np.asarray(f_lo, float)) ** 2
+        ub = (2 * np.pi * np.asarray(f_hi, float)) ** 2
+        o, i = np.asarray(o), np.asarray(i)
+        w2, c2 = self.wr**2, self.c**2
+        u = np.clip((w2 - 0.5 * c2)[None, :], ua[:, None], ub[:, None])  # (band, r)
+        d2 = (w2[None, :] - u) ** 2 + u * c2[None, :]
+        a = np.abs(self.po[o] * self.pi[i])  # (band, r)
+        term = np.full(d2.shape, np.inf)
+        np.divide(a, np.sqrt(d2), out=term, where=d2 > 0)
+        term[a == 0] = 0.0
+        out = term.sum(axis=1)
+        if self.correction is not None:
+            out = out + np.abs(self.correction[o, i])
+        return out
 
 
 def modal_receptance(system: System, outputs, inputs=None, *, damping: Damping = NONE,
@@ -418,7 +439,8 @@ def _inverse_square(h: np.ndarray) -> np.ndarray:
     return out
 
 
-def refined_minima(result: FRF, response, extra_hz=()) -> tuple[DynamicStiffness, ...]:
+def refined_minima(result: FRF, response, extra_hz=(), bound=None
+                   ) -> tuple[DynamicStiffness, ...]:
     """The minimum dynamic stiffness ``min |1/H_dd|`` (N/m) of each direct channel of
     ``result``, located between its lines on the exact response.
 
@@ -433,6 +455,10 @@ def refined_minima(result: FRF, response, extra_hz=()) -> tuple[DynamicStiffness
     The lowest is the channel's minimum, never above its best sample; so the result does
     not depend on the lines as long as the samples separate the resonances. Frequencies
     where ``H`` is infinite or undefined (0 Hz with free motions) are skipped.
+
+    ``bound(f_lo, f_hi, o, i)``, where given (:meth:`ModalReceptance.peak_bound`), is an
+    upper bound of ``|H[o, i]|`` over each band: a minimum whose bracket cannot hold a
+    value below its channel's best sample is not refined (it cannot be the channel's).
     """
     f = np.asarray(result.frequency_hz, float)
     h = np.asarray(result.H)
@@ -463,6 +489,17 @@ def refined_minima(result: FRF, response, extra_hz=()) -> tuple[DynamicStiffness
     pair, a, x, b, ga, gx, gb = (np.concatenate([c[m] for c in cand]) for m in range(7))
     po = np.array([p[0] for p in pairs])[pair]
     pi = np.array([p[1] for p in pairs])[pair]
+    if bound is not None:  # leave out the minima that cannot be their channel's lowest
+        top = np.asarray(bound(np.sqrt(a), np.sqrt(b), po, pi), float)
+        low = np.zeros(top.shape)  # the least 1/|H|^2 the bracket can hold
+        fin = np.isfinite(top) & (top > 0)
+        low[fin] = 1.0 / top[fin] ** 2
+        low[top == 0] = np.inf
+        best = np.full(len(pairs), np.inf)
+        np.minimum.at(best, pair, gx)
+        keep = low <= best[pair]
+        pair, a, x, b, ga, gx, gb, po, pi = (v[keep] for v in (pair, a, x, b, ga, gx, gb,
+                                                                po, pi))
 
     def g_at(s, idx):
         return _inverse_square(np.asarray(response(np.sqrt(s)))[po[idx], pi[idx],

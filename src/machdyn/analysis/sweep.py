@@ -203,7 +203,7 @@ def point_stiffness(system: System, modes: ModalResult, point: str, damping: Dam
         c = np.diag(static_stiffness(system, point).compliance_m_per_N).copy()
     found = {d.channel.name: d for d in refined_minima(
         rec.at(np.linspace(0.0, fmax_hz, 257)), lambda f: rec.at(f).H,
-        modes.frequency_hz[~modes.rigid])}
+        modes.frequency_hz[~modes.rigid], rec.peak_bound)}
     best = [found[ch.name] for ch in chans]
     return c, np.array([d.min_N_per_m for d in best]), np.array([d.frequency_hz for d in best])
 
