@@ -6,6 +6,7 @@ import argparse
 import json
 import math
 import os
+import re
 import sys
 import warnings
 
@@ -1127,11 +1128,60 @@ PROCESS_FIELDS = ("teeth", "diameter", "kt", "kn", "immersion", "milling", "feed
                   "tool_axis", "rpm")
 #: at most this many spindle speeds
 MAX_SPEEDS = 100_000
+#: largest --process file (bytes; a cut has ten lines, a list of MAX_SPEEDS speeds fits)
+MAX_PROCESS_BYTES = 1_000_000
+# The physical ranges of the cut (docs/chatter.md, "Inputs"; docs/model-format.md,
+# "Limits"): far beyond any real cutter, they stop a wrong unit or a typed-twice exponent.
+#: teeth (inserts) of a cutter: a large face mill has about 50, a slitting saw 150
+MAX_TEETH = 200
+#: tool diameter (m): micro end mills of 10 um to face mills of 2 m
+DIAMETER_RANGE_M = (1e-5, 2.0)
+#: specific cutting force coefficients Kt, Kn (N/m^2): plastics about 1e8, aluminium 7e8,
+#: steel 2e9, nickel alloys 3e9; a coefficient in N/mm^2 (700) is below the range
+CUTTING_RANGE = (1e5, 1e11)
+#: radial immersion a_e/D: from 1e-4 (1 um on a 10 mm tool) to 1 (a slot)
+MIN_IMMERSION = 1e-4
+#: axial depth of cut (m), --depth
+DEPTH_RANGE_M = (1e-6, 1.0)
+#: spindle speeds (rpm)
+RPM_RANGE = (1.0, 1e6)
+#: modes of a --modal tool: frequency (Hz), damping ratio, modal stiffness (N/m)
+MODAL_FREQUENCY_RANGE = (1.0, 1e6)
+MODAL_DAMPING_RANGE = (1e-5, 1.0)
+MODAL_STIFFNESS_RANGE = (1e3, 1e13)
+# Work and memory, checked before the lobes are computed:
+#: modes of the tool point (--modal, --modes): the zero-order method holds 16 bytes per
+#: mode and chatter frequency (up to 40,000), about 0.65 MB a mode
+MAX_LOBES_MODES = 100
+#: the semi-discretisation's work for each depth it tries, speeds x steps x (2n + 10)^3
+#: for n modes: 3e-9 ... 1e-8 s a unit on one core (measured for 1 ... 100 modes, 40 and
+#: 400 steps), so 1e10 is at most about 100 s, and a boundary takes some 20 to 30 depths;
+#: n is the modes kept by --keep (for a map over poses, where they are known only at each
+#: pose, --modes)
+MAX_SDM_WORK = 1e10
+#: bytes of the step matrices of one speed, 8 steps (2n + 2)^2; the exponentials of all
+#: steps are formed at once, and the peak is about 15 such arrays (27 MB gave 0.38 GB)
+MAX_SDM_SPEED_BYTES = 32e6
+#: depths held by a map over poses: poses x speeds
+MAX_MAP_VALUES = 10_000_000
+
+
+def _num(v: float) -> str:
+    """``7e8``, ``1e-5``, ``0.02``, ``200``: a number as people type it."""
+    t = f"{v:.4g}" if 1e-3 <= abs(v) < 1e5 or v == 0 else f"{v:.3g}"
+    if "e" in t:
+        mant, exp = t.split("e")
+        t = f"{mant}e{int(exp)}"
+    return t
+
+
+def _range_text(lo: float, hi: float, unit: str) -> str:
+    return f"{_num(lo)} ... {_num(hi)}{' ' + unit if unit else ''}"
 
 
 def parse_rpm(text, option: str = "--rpm") -> np.ndarray:
     """``"5000:25000:401"`` (START:STOP:COUNT) or ``"8000,12000"`` -> spindle speeds (rpm,
-    each > 0)."""
+    each in :data:`RPM_RANGE`, at most :data:`MAX_SPEEDS`)."""
     t = str(text).strip()
     if ":" in t:
         parts = t.split(":")
@@ -1150,9 +1200,18 @@ def parse_rpm(text, option: str = "--rpm") -> np.ndarray:
             raise UsageError(f"{option}: STOP {hi:g} rpm must be above START {lo:g} rpm")
         values = np.linspace(lo, hi, count)
     else:
-        values = np.array([_float(v, option, "(a spindle speed, rpm)") for v in t.split(",")])
+        items = t.split(",")
+        if len(items) > MAX_SPEEDS:
+            raise UsageError(f"{option}: {len(items):,} spindle speeds, more than "
+                             f"{MAX_SPEEDS:,}; give a range START:STOP:COUNT")
+        values = np.array([_float(v, option, "(a spindle speed, rpm)") for v in items])
     if np.any(values <= 0):
         raise UsageError(f"{option}: spindle speeds must be > 0 rpm, got {t!r}")
+    lo, hi = RPM_RANGE
+    bad = values[(values < lo) | (values > hi)]
+    if bad.size:
+        raise UsageError(f"{option}: {bad[0]:g} rpm is outside {_range_text(lo, hi, 'rpm')}, "
+                         "the spindle speeds machdyn computes lobes for")
     return values
 
 
@@ -1161,38 +1220,41 @@ def _vector(value, option: str) -> tuple[float, float, float]:
         v = _numbers(value, (3,), option, "3 numbers (machine frame), e.g. 1,0,0")
     else:
         try:
+            if isinstance(value, (str, bytes)) or any(isinstance(x, bool) for x in value):
+                raise TypeError
             v = np.array([float(x) for x in value])
-        except (TypeError, ValueError):
+        except (TypeError, ValueError, OverflowError):
             v = np.zeros(0)
-        if v.size != 3 or not np.all(np.isfinite(v)):
+        if v.size != 3 or not np.all(np.isfinite(v)) or np.any(np.abs(v) > MAX_MAGNITUDE):
             raise UsageError(f"{option}: {value!r} must be 3 finite numbers, e.g. [1, 0, 0]")
     if not np.any(v):
         raise UsageError(f"{option}: {value!r} is the zero vector; give a direction")
     return tuple(float(x) for x in v)
 
 
-def _process_file(path: str) -> dict:
-    import yaml
+def _process_file(path: str) -> tuple[dict, dict]:
+    """The fields of a ``--process`` file and the line of each: a regular UTF-8 file of at
+    most :data:`MAX_PROCESS_BYTES`, read as model files are (repeated keys, ``010`` and
+    nesting refused, with the line)."""
+    from .io.inputs import read_text
+    from .model.loader import ModelFileError, yaml_mapping
 
+    text = read_text(path, "--process", MAX_PROCESS_BYTES)
     try:
-        with open(path, encoding="utf-8") as fh:
-            data = yaml.safe_load(fh)
-    except OSError as exc:
-        raise UsageError(f"--process: cannot read {path!r}: {exc.strerror or exc}") from None
-    except yaml.YAMLError as exc:
-        raise UsageError(f"--process: {path}: not valid YAML ({exc})") from None
-    if not isinstance(data, dict):
-        raise UsageError(f"--process: {path} must be a mapping of the fields "
-                         f"{', '.join(PROCESS_FIELDS)}")
+        data, lines = yaml_mapping(text, str(path), "a --process file must be a mapping of "
+                                   f"the fields {', '.join(PROCESS_FIELDS)}")
+    except ModelFileError as exc:
+        raise UsageError(f"--process {exc}") from None
     unknown = sorted(set(map(str, data)) - set(PROCESS_FIELDS))
     if unknown:
-        raise UsageError(f"--process: {path}: unknown field(s) {', '.join(unknown)}; the "
-                         f"fields are {', '.join(PROCESS_FIELDS)}")
+        line = lines.get((unknown[0],))
+        raise UsageError(f"--process {path}{f':{line}' if line else ''}: unknown field(s) "
+                         f"{', '.join(unknown)}; the fields are {', '.join(PROCESS_FIELDS)}")
     missing = [k for k in ("teeth", "diameter", "kt", "kn", "immersion", "milling")
                if k not in data]
     if missing:
-        raise UsageError(f"--process: {path}: missing {', '.join(missing)}")
-    return data
+        raise UsageError(f"--process {path}: missing {', '.join(missing)}")
+    return data, lines
 
 
 def _process_number(value, option: str, what: str) -> float:
@@ -1201,9 +1263,38 @@ def _process_number(value, option: str, what: str) -> float:
     return _float(str(value), option, what)
 
 
+def _in_range(v: float, where: str, lo: float, hi: float, unit: str, what: str,
+              hint: str = "") -> float:
+    if not lo <= v <= hi:
+        raise UsageError(f"{where}: {_num(v)}{' ' + unit if unit else ''} is outside "
+                         f"{_range_text(lo, hi, unit)}, {what}{hint}")
+    return v
+
+
+def _teeth(value, where: str) -> int:
+    text = value if isinstance(value, str) else None
+    if isinstance(value, int) and not isinstance(value, bool):
+        n = value
+    elif text is not None and text.strip().isdigit() and not (
+            len(text.strip()) > 1 and text.strip().startswith("0")):
+        n = int(text.strip())
+    else:
+        raise UsageError(f"{where}: teeth must be a whole number 1 ... {MAX_TEETH}, got "
+                         f"{value!r}")
+    if not 1 <= n <= MAX_TEETH:
+        raise UsageError(f"{where}: {n} teeth is outside 1 ... {MAX_TEETH}, the teeth "
+                         "(inserts) of a milling cutter")
+    return n
+
+
+_CUTTING_HINT = ("; give N/m² (aluminium about 7e8, steel about 2e9; 700 N/mm² is 7e8 "
+                 "N/m²)")
+
+
 def lobes_process(args):
     """``(Milling, rpm)`` from ``--process FILE`` or the options ``--teeth`` ...;
-    ``--feed`` and ``--rpm`` given on the command line win over the file's."""
+    ``--feed`` and ``--rpm`` given on the command line win over the file's. Every value is
+    checked against its physical range (the constants above)."""
     from .analysis.chatter import Milling
     from .units import parse_value
 
@@ -1215,11 +1306,16 @@ def lobes_process(args):
     if args.process is not None:
         if given:
             raise UsageError(f"--process gives the cut; leave out {', '.join(given)}")
-        data = _process_file(args.process)
-        where = f"--process {args.process}"
+        data, lines = _process_file(args.process)
+
+        def where(field: str) -> str:
+            line = lines.get((field,))
+            return f"--process {args.process}{f':{line}' if line else ''}: {field}"
+
         milling_kind = str(data["milling"]).strip().lower()
         if milling_kind not in ("up", "down"):
-            raise UsageError(f"{where}: milling must be up or down, got {data['milling']!r}")
+            raise UsageError(f"{where('milling')} must be up or down, got "
+                             f"{data['milling']!r}")
         teeth, diameter = data["teeth"], data["diameter"]
         kt, kn, imm = data["kt"], data["kn"], data["immersion"]
         down = milling_kind == "down"
@@ -1234,16 +1330,14 @@ def lobes_process(args):
             raise UsageError("the cut: give --process FILE.yaml, or all of --teeth, "
                              "--diameter, --kt, --kn, --immersion and --up or --down "
                              f"(missing {', '.join(missing)})")
-        where = "the cut"
+
+        def where(field: str) -> str:
+            return f"--{field}"
+
         teeth, diameter, kt, kn, imm = (args.teeth, args.diameter, args.kt, args.kn,
                                         args.immersion)
         down, feed, axis, rpm_text = bool(args.down), (1, 0, 0), (0, 0, 1), None
-    if isinstance(teeth, bool) or not isinstance(teeth, (int, str)):
-        raise UsageError(f"{where}: teeth must be a whole number >= 1, got {teeth!r}")
-    try:
-        teeth = int(str(teeth))
-    except ValueError:
-        raise UsageError(f"{where}: teeth must be a whole number >= 1, got {teeth!r}") from None
+    teeth = _teeth(teeth, where("teeth"))
     try:
         if isinstance(diameter, bool) or not isinstance(diameter, (int, float, str)):
             raise ValueError(f"diameter {diameter!r} is not a number (m) or a length such "
@@ -1251,24 +1345,36 @@ def lobes_process(args):
         d = parse_value(float(diameter) if _is_number(str(diameter)) else str(diameter),
                         False, "diameter")
     except ValueError as exc:
-        raise UsageError(f"{where}: {exc}") from None
-    kt = _process_number(kt, where, "(kt, N/m^2)")
-    kn = _process_number(kn, where, "(kn, N/m^2)")
-    imm = _process_number(imm, where, "(immersion a_e/D)")
+        raise UsageError(f"{where('diameter')}: {exc}") from None
+    _in_range(d, where("diameter"), *DIAMETER_RANGE_M, "m", "the diameters of milling "
+              "cutters", " (give metres, or a length with its unit such as 10mm)")
+    kt = _process_number(kt, where("kt"), "(N/m^2)")
+    _in_range(kt, where("kt"), *CUTTING_RANGE, "N/m²", "the specific cutting force "
+              "coefficients of real materials", _CUTTING_HINT)
+    kn = _process_number(kn, where("kn"), "(N/m^2)")
+    if kn != 0:
+        _in_range(kn, where("kn"), *CUTTING_RANGE, "N/m²", "the specific cutting force "
+                  "coefficients of real materials (or 0)", _CUTTING_HINT)
+    imm = _process_number(imm, where("immersion"), "(a_e/D)")
+    if not MIN_IMMERSION <= imm <= 1:
+        raise UsageError(f"{where('immersion')}: the radial immersion a_e/D must be in "
+                         f"[{MIN_IMMERSION:g}, 1], got {imm:g} (0.5 is half immersion, 1 a "
+                         "slot)")
     if args.feed is not None:
         feed = args.feed
-    feed = _vector(feed, "--feed" if args.feed is not None else f"{where}: feed")
-    axis = _vector(axis, f"{where}: tool_axis")
+    feed = _vector(feed, "--feed" if args.feed is not None else where("feed"))
+    axis = _vector(axis, where("tool_axis"))
     try:
         milling = Milling(teeth, d, kt, kn, imm, down, feed, axis)
     except MachdynError as exc:
-        raise UsageError(f"{where}: {exc}") from None
+        cut = "the cut" if args.process is None else f"--process {args.process}"
+        raise UsageError(f"{cut}: {exc}") from None
     if args.rpm is not None:
         rpm = parse_rpm(args.rpm)
     elif rpm_text is not None:
         if isinstance(rpm_text, (list, tuple)):
             rpm_text = ",".join(map(str, rpm_text))
-        rpm = parse_rpm(rpm_text, f"{where}: rpm")
+        rpm = parse_rpm(rpm_text, where("rpm"))
     else:
         rpm = parse_rpm("5000:25000:401")
     return milling, rpm
@@ -1277,14 +1383,16 @@ def lobes_process(args):
 def parse_modal(text: str):
     """``--modal "922,0.011,1.34e6;x:1500,0.02,5e7"`` -> ModalDynamics: each mode
     ``F_HZ,ZETA,K_N_PER_M``, along x (``x:``), y (``y:``) or, without a prefix, one such
-    mode along each of x and y (a symmetric tool)."""
+    mode along each of x and y (a symmetric tool); at most :data:`MAX_LOBES_MODES`, each
+    within the ranges ``MODAL_*_RANGE``."""
     from .analysis.chatter import ModalDynamics
 
     xs, ys = [], []
-    for item in str(text).split(";"):
-        item = item.strip()
-        if not item:
-            continue
+    items = [i.strip() for i in str(text).split(";") if i.strip()]
+    if len(items) > MAX_LOBES_MODES:
+        raise UsageError(f"--modal: {len(items):,} modes, more than {MAX_LOBES_MODES}, the "
+                         "most a tool point may have (docs/chatter.md, 'Inputs')")
+    for item in items:
         where, sep, spec = item.partition(":")
         if not sep:
             where, spec = "", item
@@ -1301,13 +1409,46 @@ def parse_modal(text: str):
             raise UsageError(f"--modal: {item!r}: the damping ratio must be in (0, 1)")
         if not k > 0:
             raise UsageError(f"--modal: {item!r}: the stiffness must be > 0 N/m")
+        _in_range(f, f"--modal: {item!r}: the frequency", *MODAL_FREQUENCY_RANGE, "Hz",
+                  "the natural frequencies of a tool point")
+        lo, hi = MODAL_DAMPING_RANGE
+        if not lo <= z < hi:
+            raise UsageError(f"--modal: {item!r}: the damping ratio {z:g} is outside "
+                             f"[{lo:g}, {hi:g}) (0.02 is 2 %)")
+        _in_range(k, f"--modal: {item!r}: the stiffness", *MODAL_STIFFNESS_RANGE, "N/m",
+                  "the modal stiffnesses of a tool point", " (give N/m: 50 N/µm is 5e7)")
         if where in ("", "x"):
             xs.append((f, z, k))
         if where in ("", "y"):
             ys.append((f, z, k))
     if not xs and not ys:
         raise UsageError("--modal: give at least one mode F_HZ,ZETA,K_N_PER_M")
+    if len(xs) + len(ys) > MAX_LOBES_MODES:
+        raise UsageError(f"--modal: {len(xs) + len(ys)} modes (an unprefixed mode counts "
+                         f"along x and y), more than {MAX_LOBES_MODES}, the most a tool "
+                         "point may have")
     return ModalDynamics.from_directions(x=xs, y=ys)
+
+
+def _check_work(method: str, speeds: int, steps: int, modes: int, what: str) -> None:
+    """Before the lobes are computed: the semi-discretisation's work and memory for
+    ``modes`` modes (:data:`MAX_SDM_WORK`, :data:`MAX_SDM_SPEED_BYTES`)."""
+    if method != "sdm":
+        return
+    work = speeds * steps * (2 * modes + 10) ** 3
+    if work > MAX_SDM_WORK:
+        raise UsageError(
+            f"--method sdm: {speeds:,} speeds x {steps} steps x (2 n + 10)^3 with n = {modes} "
+            f"{what} is {_num(work)}, more than {_num(MAX_SDM_WORK)}, the limit of the "
+            "semi-discretisation's work (about 100 s for each depth tried); give fewer "
+            "--rpm speeds, fewer --steps or fewer modes (--keep, --modes)")
+    nbytes = 8 * steps * (2 * modes + 2) ** 2
+    if nbytes > MAX_SDM_SPEED_BYTES:
+        raise UsageError(
+            f"--method sdm: the step matrices of one speed, 8 bytes x {steps} steps x "
+            f"(2 n + 2)^2 with n = {modes} {what}, would take {nbytes / 1e6:.0f} MB, more "
+            f"than {MAX_SDM_SPEED_BYTES / 1e6:.0f} MB, the limit; give fewer --steps or "
+            "fewer modes (--keep, --modes)")
 
 
 def _milling_json(m) -> dict:
@@ -1328,7 +1469,8 @@ def _depth_option(text: str | None) -> float | None:
         raise UsageError(str(exc)) from None
     if not (math.isfinite(v) and v > 0):
         raise UsageError(f"--depth must be an axial depth > 0 (m, or e.g. 2mm), got {text!r}")
-    return v
+    return _in_range(v, "--depth", *DEPTH_RANGE_M, "m", "the axial depths of cut",
+                     " (give metres, or a depth with its unit such as 2mm)")
 
 
 def _is_number(text: str) -> bool:
@@ -1341,9 +1483,10 @@ def _is_number(text: str) -> bool:
 
 def cmd_lobes(args) -> int:
     """``machdyn lobes``: stability lobes at a pose, over poses, or of a tool alone."""
-    from .analysis.chatter import read_uff58
+    from .analysis.chatter import dominant_modes
     from .analysis.lobes_map import LobeOptions, compute_lobes, lobes_map, pose_dynamics
     from .io.lobes_output import lobes_files, lobes_map_files, lobes_map_json
+    from .io.uff import read_uff58
 
     if args.out is not None:
         check_out(args.out)
@@ -1351,8 +1494,8 @@ def cmd_lobes(args) -> int:
         raise UsageError(f"--steps must be >= 4 steps per tooth period, got {args.steps}")
     if args.steps > 400:
         raise UsageError(f"--steps {args.steps} is more than 400 steps per tooth period")
-    if args.modes < 1:
-        raise UsageError(f"--modes must be >= 1, got {args.modes}")
+    if not 1 <= args.modes <= MAX_LOBES_MODES:
+        raise UsageError(f"--modes must be 1 ... {MAX_LOBES_MODES}, got {args.modes}")
     if not (math.isfinite(args.keep) and 0 <= args.keep < 1):
         raise UsageError(f"--keep must be a fraction in [0, 1), got {args.keep}")
     depth = _depth_option(args.depth)
@@ -1380,12 +1523,15 @@ def cmd_lobes(args) -> int:
                 raise UsageError("--method sdm needs modes; a measured FRF (--uff) takes the "
                                  "zero-order method (--method zoa), or fit modes and give "
                                  "them with --modal")
-            dynamics = read_uff58(args.uff)
+            dynamics = read_uff58(args.uff, "--uff")
             info["source"] = {"uff": str(args.uff),
                               "lines": int(dynamics.frequency_hz.size)}
             title = f"measured FRF {os.path.basename(args.uff)}"
         else:
             dynamics = parse_modal(args.modal)
+            _check_work(args.method, rpm.size, args.steps,
+                        dominant_modes(dynamics, args.keep).frequency_hz.size,
+                        "modes kept by --keep")
             info["source"] = {"modal": [{"frequency_hz": float(f), "damping_ratio": float(z),
                                          "shape_x": float(s[0]), "shape_y": float(s[1])}
                                         for f, z, s in zip(dynamics.frequency_hz,
@@ -1418,6 +1564,14 @@ def cmd_lobes(args) -> int:
             if both:
                 raise UsageError(f"axis {both[0]!r} is given by --pose and by --axis; give "
                                  "it once")
+            count = math.prod(v.size for v in axes.values())
+            if count * rpm.size > MAX_MAP_VALUES:
+                raise UsageError(f"--axis/--rpm: {count:,} poses x {rpm.size:,} speeds = "
+                                 f"{count * rpm.size:,} depths, more than "
+                                 f"{MAX_MAP_VALUES:,}, the limit of a map over poses; give "
+                                 "fewer poses or speeds")
+            # the modes kept at each pose are known only there: count all --modes
+            _check_work(args.method, rpm.size, args.steps, args.modes, "--modes")
             poses = [fixed | p for p in grid(axes)]
             _check_poses(model, poses)
             lmap = lobes_map(model, poses, milling, rpm, options, jobs=jobs)
@@ -1431,6 +1585,9 @@ def cmd_lobes(args) -> int:
                 raise UsageError(f"--pose: {exc}") from None
             structure = prepare(model)
             dyn = pose_dynamics(structure, full, milling, options)
+            _check_work(args.method, rpm.size, args.steps,
+                        dominant_modes(dyn, args.keep).frequency_hz.size,
+                        "modes kept by --keep")
             lobes = compute_lobes(dyn, milling, rpm, method=args.method,
                                   steps_per_period=args.steps, keep=args.keep)
             info["source"]["pose"] = full
@@ -1467,8 +1624,11 @@ def _check_poses(model, poses) -> None:
             raise UsageError(f"--axis/--pose: {exc}") from None
 
 
-def _mm(depth_m: float) -> str:
-    return "stable (no boundary)" if not math.isfinite(depth_m) else f"{depth_m * 1e3:.4g}"
+def _mm(depth_m: float, unit: str = "") -> str:
+    """A depth in mm for a table whose column says mm (``unit=""``) or for a sentence
+    (``unit=" mm"``); a speed without a boundary is "stable (no boundary)"."""
+    return ("stable (no boundary)" if not math.isfinite(depth_m)
+            else f"{depth_m * 1e3:.4g}{unit}")
 
 
 def _process_text(m) -> str:
@@ -1496,7 +1656,12 @@ def _print_lobes(lobes, title: str, milling) -> None:
     con.print(t)
     if lobes.method == "zoa":
         con.print(f"zero-order floor (lowest lobe minimum at any speed): "
-                  f"{lobes.floor_m * 1e3:.4g} mm")
+                  f"{_mm(lobes.floor_m, ' mm')}")
+
+
+def _speed_ranges_text(ranges) -> str:
+    """``"300-425 rpm; 1355 rpm"``: every range and every single speed with its unit."""
+    return "; ".join(f"{a:.0f} rpm" if a == b else f"{a:.0f}-{b:.0f} rpm" for a, b in ranges)
 
 
 def _print_lobes_map(lmap, title: str, depth: float | None, model) -> None:
@@ -1516,17 +1681,16 @@ def _print_lobes_map(lmap, title: str, depth: float | None, model) -> None:
     env = lmap.envelope_m
     i = int(np.argmin(env))
     where = _pose_text(lmap.pose(int(lmap.envelope_pose[i])), model)
-    con.print(escape(f"worst case over the poses: {_mm(env[i])} mm at {lmap.rpm[i]:.0f} rpm "
-                     f"({where})"))
+    con.print(escape(f"worst case over the poses: {_mm(env[i], ' mm')} at "
+                     f"{lmap.rpm[i]:.0f} rpm ({where})"))
     from .analysis.lobes_map import best_speeds
 
     con.print("best speeds of the worst case: " + "; ".join(
-        f"{s:.0f} rpm ({_mm(a)} mm)" for s, a in best_speeds(lmap.rpm, env)))
+        f"{s:.0f} rpm ({_mm(a, ' mm')})" for s, a in best_speeds(lmap.rpm, env)))
     if depth is not None:
         ranges = lmap.speed_ranges(depth)
-        con.print(f"stable at every pose at {depth * 1e3:g} mm: " + (
-            "; ".join(f"{a:.0f}" if a == b else f"{a:.0f}-{b:.0f} rpm" for a, b in ranges)
-            if ranges else "no speed of the grid"))
+        con.print(f"stable at every pose at {depth * 1e3:g} mm: "
+                  + (_speed_ranges_text(ranges) if ranges else "no speed of the grid"))
 
 
 def _zeta_option(p: argparse.ArgumentParser) -> None:
@@ -1705,7 +1869,15 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
+#: a negative number, also with an exponent (-6e8): a value, not an option, for ``lobes``
+#: (argparse's own pattern has no exponent, so ``--kt -6e8`` ended in "expected one
+#: argument" and the whole usage instead of the range of kt)
+_NEGATIVE_NUMBER = re.compile(r"^-(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?$")
+
+
 def _lobes_options(p: argparse.ArgumentParser) -> None:
+    # lobes has no option that looks like a negative number, so such words are values
+    p._negative_number_matcher = _NEGATIVE_NUMBER
     p.add_argument("--at", default="tcp", help="the tool point (default tcp)")
     p.add_argument("--relative-to", dest="relative_to", metavar="POINT",
                    help="the workpiece point: lobes of the relative tool-workpiece motion "
@@ -1713,7 +1885,7 @@ def _lobes_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--process", metavar="FILE.yaml",
                    help="the cut as YAML: teeth, diameter, kt, kn, immersion, milling "
                         "(up/down), optional feed, tool_axis, rpm (docs/chatter.md)")
-    p.add_argument("--teeth", type=int, help="number of teeth")
+    p.add_argument("--teeth", help=f"number of teeth, 1 ... {MAX_TEETH}")
     p.add_argument("--diameter", help="tool diameter (m, or e.g. 10mm)")
     p.add_argument("--kt", help="tangential cutting force coefficient (N/m^2)")
     p.add_argument("--kn", help="normal (radial) cutting force coefficient (N/m^2)")

@@ -1123,84 +1123,9 @@ def dominant_modes(dynamics: ModalDynamics, rtol: float = 0.02) -> ModalDynamics
                          dynamics.shapes[:, keep], dynamics.directions)
 
 
-#: UFF 58 ordinate data types (numerator): displacement, velocity, acceleration
-_UFF_ORDINATE = {8: 0, 11: 1, 12: 2}
-_UFF_AXES = ("x", "y", "z")
+def read_uff58(path, option: str | None = None) -> FRFDynamics:
+    """Moved to :func:`machdyn.io.uff.read_uff58` (analyses do not read files); kept here
+    for callers of the old place."""
+    from ..io.uff import read_uff58 as _read_uff58
 
-
-def read_uff58(path) -> FRFDynamics:
-    """The tool-point receptance (xx, xy, yx, yy) from the FRF records of a UFF 58 file.
-
-    Records of function type 4 (FRF) whose response and reference directions are +-X or
-    +-Y (directions 1, 2; a negative direction flips the sign) are taken; they must share
-    one abscissa (Hz) and give each of the four pairs once (one response and one reference
-    node each, as for a tool point). Ordinates of displacement (receptance, m/N), velocity
-    (mobility) or acceleration (accelerance) over force are turned into receptance
-    (``H = Y / (i w) = A / (-w^2)``), SI units assumed (m, N). Records of other directions
-    (z, rotations) are ignored; a file without the four is an error that says what it
-    holds."""
-    from pathlib import Path
-
-    import pyuff
-
-    p = Path(path)
-    if not p.is_file():
-        raise MachdynError(f"{path}: no such file")
-    try:
-        sets = pyuff.UFF(str(p)).read_sets()
-    except Exception as exc:  # pyuff raises bare Exceptions on malformed files
-        raise MachdynError(f"{path}: not a readable UFF file ({exc})") from None
-    if isinstance(sets, dict):
-        sets = [sets]
-    recs = [s for s in sets if int(s.get("type", 0)) == 58]
-    if not recs:
-        raise MachdynError(f"{path}: no UFF 58 (function) records")
-    found: dict[tuple[int, int], tuple] = {}
-    seen = []
-    for s in recs:
-        if int(s.get("func_type", 4)) != 4:
-            continue
-        ro, rr = int(s["rsp_dir"]), int(s["ref_dir"])
-        seen.append(f"{_dir_name(ro)}/{_dir_name(rr)}")
-        if abs(ro) not in (1, 2) or abs(rr) not in (1, 2):
-            continue
-        key = (abs(ro) - 1, abs(rr) - 1)
-        if key in found:
-            raise MachdynError(
-                f"{path}: two records for the pair {_UFF_AXES[key[0]]}{_UFF_AXES[key[1]]} "
-                f"(response/reference nodes {found[key][2]} and "
-                f"{(int(s['rsp_node']), int(s['ref_node']))}); give one tool point")
-        kind = int(s.get("ordinate_spec_data_type", 8))
-        if kind not in _UFF_ORDINATE:
-            raise MachdynError(f"{path}: record {_dir_name(ro)}/{_dir_name(rr)} has ordinate "
-                               f"data type {kind}; lobes need displacement (8), velocity (11) "
-                               "or acceleration (12) over force")
-        x = np.asarray(s["x"], float)
-        h = np.asarray(s["data"], complex) * np.sign(ro) * np.sign(rr)
-        power = _UFF_ORDINATE[kind]
-        if power:
-            with np.errstate(divide="ignore", invalid="ignore"):
-                h = h / (1j * 2 * np.pi * x) ** power
-        found[key] = (x, h, (int(s["rsp_node"]), int(s["ref_node"])))
-    missing = [f"{_UFF_AXES[a]}{_UFF_AXES[b]}" for a in range(2) for b in range(2)
-               if (a, b) not in found]
-    if missing:
-        raise MachdynError(
-            f"{path}: no FRF record for {', '.join(missing)} (response/reference "
-            f"directions +-X, +-Y); the file holds {', '.join(seen) or 'no FRF records'}. "
-            "Lobes need the four receptances xx, xy, yx, yy of the tool point")
-    x0 = found[(0, 0)][0]
-    for (a, b), (x, _, _) in found.items():
-        if x.shape != x0.shape or not np.allclose(x, x0, rtol=1e-9, atol=1e-12):
-            raise MachdynError(f"{path}: the records do not share one abscissa "
-                               f"({_UFF_AXES[a]}{_UFF_AXES[b]} differs from xx)")
-    keep = x0 > 0
-    h = np.array([[found[(a, b)][1][keep] for b in range(2)] for a in range(2)])
-    if not np.all(np.isfinite(h)):
-        raise MachdynError(f"{path}: the FRF holds values that are not finite")
-    return FRFDynamics(x0[keep], h)
-
-
-def _dir_name(d: int) -> str:
-    names = ("x", "y", "z", "rx", "ry", "rz")
-    return ("-" if d < 0 else "") + (names[abs(d) - 1] if 1 <= abs(d) <= 6 else str(d))
+    return _read_uff58(path, option)

@@ -951,8 +951,10 @@ def screw_law(spec: s.ScrewSpec, path: tuple):
         raise ModelError(str(exc), path + ("shaft",)) from exc
 
 
-def _yaml(text: str, source: str) -> tuple[object, dict]:
-    """The data of a YAML text and the line of every field, within the reader's limits."""
+def _yaml(text: str, source: str, mapping: str = "a model file must be a mapping with "
+          "'machdyn: 1', 'bodies', 'joints', ...") -> tuple[object, dict]:
+    """The data of a YAML text and the line of every field, within the reader's limits;
+    ``mapping`` is the message when the document is not a mapping."""
     def where(mark) -> str:
         return f"{source}:{mark.line + 1}" if mark is not None else source
 
@@ -986,14 +988,22 @@ def _yaml(text: str, source: str) -> tuple[object, dict]:
             raise ModelFileError(f"{where(mark)}: {_Loader._too_deep()}") from None
         raise ModelFileError(f"{where(mark)}: not valid YAML: {problem}") from None
     if not isinstance(data, dict):
-        raise ModelFileError(f"{source}:1: a model file must be a mapping with 'machdyn: 1', "
-                             "'bodies', 'joints', ...")
+        raise ModelFileError(f"{source}:1: {mapping}")
     if dupes:
         raise ModelFileError("\n".join(
             f"{source}:{line}: {field_path(path)}: repeated key (first at line {first}); "
             "each key may appear once" for line, path, first in dupes[:MAX_MESSAGES])
             + _more(source, len(dupes)))
     return data, lines
+
+
+def yaml_mapping(text: str, source: str, mapping: str) -> tuple[dict, dict]:
+    """A YAML mapping read as model files are (YAML 1.2 numbers and booleans, ``010``
+    refused, repeated keys refused, the nesting and size limits) and the line of every
+    field by path; for other YAML inputs (``lobes --process``). ``mapping`` is the message
+    when the document is not a mapping. Errors are :class:`ModelFileError` ``source:line:
+    ...``."""
+    return _yaml(text, source, mapping)
 
 
 def _more(source: str, count: int) -> str:
