@@ -104,9 +104,7 @@ def test_a_fifo_is_refused_without_waiting(capsys, tmp_path):
         res = subprocess.run([sys.executable, "-m", "machdyn", "lobes", "--process",
                               str(fifo), "--modal", BENCH],
                              capture_output=True, text=True, timeout=60)
-    except subprocess.TimeoutExpired:
-        with open(fifo, "w"):          # let the blocked reader go
-            pass
+    except subprocess.TimeoutExpired:  # (run has killed the blocked reader)
         pytest.fail("--process FIFO: still waiting after 60 s")
     assert res.returncode == 2, res.stderr
     assert f"--process {fifo} is a FIFO (named pipe), not a regular file" in res.stderr
@@ -329,7 +327,7 @@ def _damaged(text: str, record: int, how: str) -> str:
 def test_damaged_uff_records_are_named(capsys, tmp_path, no_lobes, how, message):
     """A record that lost a value ended in an IndexError traceback (its abscissa one longer
     than its ordinate); now the file, the record and its line are named."""
-    from machdyn.io.uff import read_uff, read_uff58, write_uff
+    from machdyn.io.uff import read_uff, write_uff
 
     path = write_uff(tmp_path / "ok.uff", _xy_frf())
     bad = tmp_path / "bad.uff"
@@ -337,6 +335,8 @@ def test_damaged_uff_records_are_named(capsys, tmp_path, no_lobes, how, message)
     line = [i for i, t in enumerate(bad.read_text().split("\n")) if t.strip() == "-1"][2] + 1
     err = refused(capsys, "lobes", *CUT, "--uff", bad, message=message)
     assert f"--uff {bad}:{line}: record 2" in err
+    from machdyn.io.uff import read_uff58
+
     with pytest.raises(MachdynError, match=message):
         read_uff58(bad)
     with pytest.raises(MachdynError, match=message):
