@@ -497,7 +497,8 @@ def refined_minima(result: FRF, response, extra_hz=(), bound=None
         low[top == 0] = np.inf
         best = np.full(len(pairs), np.inf)
         np.minimum.at(best, pair, gx)
-        keep = low <= best[pair]
+        # (the minimum holding the best sample always: the bound is only to round-off)
+        keep = (low <= best[pair]) | (gx == best[pair])
         pair, a, x, b, ga, gx, gb, po, pi = (v[keep] for v in (pair, a, x, b, ga, gx, gb,
                                                                 po, pi))
 
@@ -574,6 +575,8 @@ def refined_minima(result: FRF, response, extra_hz=(), bound=None
     out = []
     for k, (_, _, ch) in enumerate(pairs):
         mine = np.flatnonzero(pair == k)
+        if not mine.size:  # no finite sample
+            continue
         j = mine[int(np.argmin(gx[mine]))]
         fmin = float(np.sqrt(x[j]))
         out.append(DynamicStiffness(ch, float(np.sqrt(gx[j])), fmin,
