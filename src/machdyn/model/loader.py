@@ -18,6 +18,7 @@ from pydantic import BaseModel, Tag, ValidationError
 
 from .. import sections as sec
 from ..errors import MachdynError, ModelError
+from ..io.inputs import InputFileError, read_bytes
 from ..joints.linear import ConstantScrew, LinearLaw
 from ..kinematics import frame_along
 from ..units import parse_value
@@ -1055,11 +1056,16 @@ def load(path: str | Path) -> Model:
     if p.is_dir():
         raise ModelFileError(f"{p}: is a folder, not a model file")
     try:
-        with open(p, "rb") as fh:
-            raw = fh.read(MAX_FILE_BYTES + 1)
-    except OSError as exc:
+        # a regular file only, checked before it is opened and on the open descriptor: a
+        # FIFO would block the read for good, and a device such as /dev/zero never ends
+        raw = read_bytes(p, "model file", MAX_FILE_BYTES)
+    except InputFileError as exc:
+        text = str(exc)
+        if "more than" in text:
+            raise ModelFileError(f"{p}: larger than {MAX_FILE_BYTES:,} bytes, the limit for a "
+                                 f"model file ({_LIMITS})") from None
         raise ModelFileError(f"{p}: cannot read the model file: "
-                             f"{exc.strerror or exc}") from None
+                             + text.removeprefix(f"model file {p}").lstrip(": ")) from None
     if len(raw) > MAX_FILE_BYTES:
         raise ModelFileError(f"{p}: larger than {MAX_FILE_BYTES:,} bytes, the limit for a "
                              f"model file ({_LIMITS})")
