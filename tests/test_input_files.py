@@ -22,3 +22,23 @@ def test_a_device_as_the_model_file_is_refused(capsys):
     assert machdyn.cli.main(["check", "/dev/zero"]) == 2
     assert "/dev/zero: cannot read the model file: is a character device" in \
         capsys.readouterr().err
+
+
+def test_a_joint_to_the_ground_may_name_the_moving_beam_first():
+    """A spring written `bodies: [bar, ground]` on a beam that an axis moves is the same
+    joint as `[ground, bar]` (before: KeyError 'ground' in prepare)."""
+    from helpers import beam, slender_section
+
+    from machdyn.joints.linear import LinearLaw
+
+    def model(first_bar):
+        sides = (("bar", "ground"), ("ground", "bar"))[0 if first_bar else 1]
+        bar = beam("bar", 1.0, 8, slender_section(0.05, 0.03))
+        springs = tuple(machdyn.SpringJoint(f"s{i}", *sides, (x, 0, 0), LinearLaw((1e7,) * 6))
+                        for i, x in enumerate((0.2, 0.8)))
+        return machdyn.Model((bar,), springs, (machdyn.Axis("X", (1, 0, 0), -0.1, 0.1,
+                                                            ("bar",)),))
+
+    f = [machdyn.modes_at(model(first), {"X": 0.05}, n=4).frequency_hz
+         for first in (True, False)]
+    assert f[0] == pytest.approx(f[1], rel=1e-12)

@@ -90,7 +90,8 @@ def _slots(model: Model, beams: dict[str, BeamBody]):
     """
     slots: dict[str, list[tuple]] = {b: [] for b in beams}
     slot_of: dict[tuple, tuple[str, int]] = {}
-    chains = {b.name: axis_chain(model, b.name) for b in model.bodies}
+    # ground is the mover of a joint to the ground written with the beam first
+    chains = {"ground": (), **{b.name: axis_chain(model, b.name) for b in model.bodies}}
     for key, body, mover, at in attachment_sides(model):
         beam = beams.get(body)
         if beam is None:
