@@ -787,3 +787,194 @@ def test_write_bundle_refuses_a_foreign_folder(tmp_path, body):
     with pytest.raises(machdyn.MachdynError, match="not written by machdyn"):
         ri.write_bundle(body, tmp_path)
     assert (tmp_path / "mine.txt").read_text() == "keep me"
+
+
+# ------------------------------------------------- bad input: limits, special files, scale
+# (issue 19, item 6: each of these crashed, hung, allocated gigabytes or was accepted)
+def test_manifest_nested_deeper_than_the_limit(tmp_path, bundle):
+    """A manifest nested thousands of levels deep gave a RecursionError; 70 levels and 5,000
+    levels, YAML and JSON, are refused at the line, before anything is built."""
+    text = (tmp_path / "body.yaml").read_text()
+    for depth in (70, 5000):
+        deep = "[" * depth + "]" * depth
+        (tmp_path / "deep.yaml").write_text(f"description: {deep}\n" + text)
+        fails(tmp_path / "deep.yaml", "deep.yaml:1", "nested deeper than 64 levels")
+        data = yaml.safe_load(text) | {"description": "x"}
+        (tmp_path / "deep.json").write_text(
+            json.dumps(data, indent=1).replace('"x"', deep))
+        fails(tmp_path / "deep.json", "deep.json:", "nested deeper than 64 levels")
+
+
+def test_manifest_alias_bomb(tmp_path, bundle):
+    """Nine levels of ten aliases each (1e9 values once expanded) are refused while the
+    manifest is composed, not walked or built."""
+    bomb = ["l0: &l0 [a, a, a, a, a, a, a, a, a, a]"]
+    bomb += [f"l{k}: &l{k} [" + ", ".join([f"*l{k - 1}"] * 10) + "]" for k in range(1, 9)]
+    (tmp_path / "bomb.yaml").write_text("\n".join(bomb) + "\ndescription: *l8\n"
+                                        + (tmp_path / "body.yaml").read_text())
+    fails(tmp_path / "bomb.yaml", "bomb.yaml:", "more than 250,000 values once aliases")
+
+
+def test_octal_and_base_60_integers_are_refused(tmp_path, bundle, body):
+    """YAML 1.1 reads ``id: 010`` as node 8 and ``1:40`` as 100; both were accepted."""
+    good = (tmp_path / "body.yaml").read_text()
+    assert "id: 101" in good
+    for text in ("id: 0101", "id: 1:41"):
+        (tmp_path / "body.yaml").write_text(good.replace("id: 101", text, 1))
+        line = good.splitlines().index(next(x for x in good.splitlines() if "id: 101" in x))
+        fails(tmp_path / "body.yaml", f"body.yaml:{line + 1}:", text.split()[1],
+              "octal (010 is 8)")
+    (tmp_path / "body.yaml").write_text(good.replace("n_modes: 4", "n_modes: 04"))
+    fails(tmp_path / "body.yaml", "body.yaml:", "04: YAML 1.1 reads this integer as octal")
+    (tmp_path / "body.yaml").write_text(good)
+    assert ri.load_reduced(tmp_path / "body.yaml").node_ids == IDS
+
+
+def _peak_bytes(fn) -> int:
+    """Peak of the memory numpy and Python allocate (tracemalloc) while ``fn`` runs."""
+    import tracemalloc
+
+    tracemalloc.start()
+    try:
+        fn()
+    finally:
+        peak = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
+    return peak
+
+
+def _refused_cheaply(path, *words):
+    peak = _peak_bytes(lambda: fails(path, *words))
+    assert peak < 50e6, f"{peak / 1e6:.0f} MB allocated before the refusal"
+
+
+def test_matrix_market_header_beyond_the_dof_limit(tmp_path, bundle, body):
+    """A Matrix Market header of 19,999 rows with one entry allocated the dense 19,999^2
+    matrix (2.98 GiB) before the size was compared; now the header is checked first."""
+    sio.mmwrite(tmp_path / "M.mtx", body.M)
+    (tmp_path / "K.mtx").write_text("%%MatrixMarket matrix coordinate real symmetric\n"
+                                    "19999 19999 1\n1 1 1.0\n")
+    _refused_cheaply(bundle(stiffness="K.mtx", mass="M.mtx"), "K.mtx", "19,999x19,999",
+                     f"more than the {ri.MAX_DOF:,} DOF")
+    (tmp_path / "K.mtx").write_text("%%MatrixMarket matrix coordinate real general\n"
+                                    "16 16 1000000000\n1 1 1.0\n")
+    fails(bundle(stiffness="K.mtx", mass="M.mtx"), "K.mtx", "1,000,000,000 entries",
+          "at most 256")
+
+
+def test_arrays_beyond_the_dof_limit_are_refused_from_their_header(tmp_path, bundle, body):
+    """.npy (its header, memory-mapped), .npz (the member's header) and a sparse
+    identity of 8,000 DOF, the case that ran past 150 s in `check`: refused before their
+    data are read."""
+    n = ri.MAX_DOF + 1
+    np.lib.format.open_memmap(tmp_path / "big.npy", mode="w+", dtype=float, shape=(n, n))
+    _refused_cheaply(bundle(stiffness="big.npy"), "big.npy", f"{n:,}x{n:,}",
+                     f"more than the {ri.MAX_DOF:,} DOF")
+    np.savez_compressed(tmp_path / "big.npz", K=np.zeros((n, n)), M=body.M)
+    _refused_cheaply(bundle(stiffness="big.npz:K", mass="big.npz:M"), "big.npz",
+                     f"{n:,}x{n:,}")
+    sp.save_npz(tmp_path / "eye.npz", sp.identity(8000, format="csr"))
+    _refused_cheaply(bundle(stiffness="eye.npz"), "eye.npz", "8,000x8,000")
+    sio.mmwrite(tmp_path / "eye.mtx", sp.identity(8000, format="coo"))
+    _refused_cheaply(bundle(stiffness="eye.mtx", mass="eye.mtx"), "eye.mtx", "8,000x8,000")
+
+
+def test_labelled_matrices_beyond_the_dof_limit(tmp_path, body):
+    """An Abaqus matrix with more distinct (node, dof) labels than the limit is refused
+    before the dense matrix is assembled."""
+    n = ri.MAX_DOF + 6
+    (tmp_path / "k.mtx").write_text("".join(f"{1000 + i // 6}, {i % 6 + 1}, {1000 + i // 6}, "
+                                            f"{i % 6 + 1}, 1.0\n" for i in range(n)))
+    (tmp_path / "m.mtx").write_text(abaqus_lines(body.M, machdyn_labels(IDS)))
+    _write_yaml(tmp_path / "body.yaml", _manifest(body, "k.mtx", "m.mtx"))
+    _refused_cheaply(tmp_path / "body.yaml", "body.yaml", f"{n + body.n_dof:,} distinct rows",
+                     f"more than the {ri.MAX_DOF:,} DOF")
+
+
+def _unblock_later(fifo, seconds=3.0):
+    """A thread that, on the code before the fix (which opened a FIFO and waited for a
+    writer for good), opens the FIFO's write end after ``seconds`` and closes it again and
+    again for 20 s, so that such a test fails instead of hanging."""
+    import os
+    import threading
+    import time
+
+    def writer():
+        time.sleep(seconds)
+        end = time.monotonic() + 20
+        while time.monotonic() < end:  # every open of it, while the test may still run
+            try:
+                os.close(os.open(fifo, os.O_WRONLY | os.O_NONBLOCK))
+            except OSError:  # no reader: nobody waits on it
+                pass
+            time.sleep(0.05)
+
+    threading.Thread(target=writer, daemon=True).start()
+
+
+@pytest.mark.skipif(not hasattr(__import__("os"), "mkfifo"), reason="needs FIFOs")
+def test_fifos_in_place_of_the_files_are_refused(tmp_path, bundle):
+    import os
+
+    os.mkfifo(tmp_path / "K.mtx")
+    _unblock_later(tmp_path / "K.mtx")
+    fails(bundle(stiffness="K.mtx"), "K.mtx", "is a FIFO (named pipe), not a regular file",
+          "'stiffness' at")
+    os.mkfifo(tmp_path / "fifo.yaml")
+    _unblock_later(tmp_path / "fifo.yaml")
+    fails(tmp_path / "fifo.yaml", "fifo.yaml", "is a FIFO")
+    os.mkfifo(tmp_path / "body")  # no extension: load_reduced would read its head
+    _unblock_later(tmp_path / "body")
+    fails(tmp_path / "body", "body", "is a FIFO")
+    if os.path.exists("/dev/zero"):
+        fails(bundle(mass="/dev/zero"), "/dev/zero", "is a device, not a regular file")
+
+
+@pytest.mark.parametrize("which, factor, words", [
+    ("K", 1e-300, "the largest entry of K is"), ("K", 1e-45, "the largest entry of K is"),
+    ("M", 1e-300, "the largest entry of M is"), ("K", 1e40, "beyond ±1e+30"),
+    ("M", 1e300, "beyond ±1e+30"),
+])
+def test_matrices_scaled_beyond_the_limits_of_numbers(tmp_path, bundle, body, which, factor,
+                                                      words):
+    """K or M scaled by 1e±300 were accepted (docs/model-format.md section 16 bounds every
+    number to 1e-30 ... 1e30); a stiffness of 1e-300 then leaked numpy's overflow warnings
+    from the FRF. Refused at the file, with no warning on the way."""
+    import warnings
+
+    np.save(tmp_path / f"{which}.npy", getattr(body, which) * factor)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        fails(bundle(mass_properties=None), f"{which}.npy", words)
+
+
+def test_a_stiffness_of_1e_300_through_frf_is_refused_without_numpy_warnings(
+        tmp_path, bundle, body, capsys):
+    """The model-file path of the leak: `machdyn frf` on a machine whose modal body's K is
+    scaled by 1e-300 printed numpy's 'overflow encountered in square' and exited 0."""
+    from machdyn.cli import main
+
+    np.save(tmp_path / "K.npy", body.K * 1e-300)
+    bundle()
+    machine = tmp_path / "machine.yaml"
+    machine.write_text("machdyn: 1\ngravity: [0, 0, 0]\nbodies:\n"
+                       "  col: {type: modal, bundle: body.yaml}\njoints:\n"
+                       f"  - {{name: clamp, type: fixed, bodies: [ground, col], "
+                       f"at: {body.nodes[0].tolist()}}}\n"
+                       f"points:\n  tip: {{body: col, at: {body.nodes[1].tolist()}}}\n")
+    assert main(["frf", str(machine), "--at", "tip", "--lines", "64"]) == 2
+    err = capsys.readouterr().err
+    assert "Warning" not in err and "Traceback" not in err
+    assert "machine.yaml:4: bodies.col.bundle:" in err and "K.npy" in err
+    assert "the largest entry of K is" in err
+
+
+def test_zero_stiffness_is_refused(tmp_path, bundle, body):
+    """K = 0 was accepted (and `modes` then failed with a TypeError); a modal coordinate
+    without stiffness (its row of K zero) is a free motion inside the body."""
+    np.save(tmp_path / "K.npy", np.zeros_like(body.K))
+    fails(bundle(), "K.npy", "K is zero", "2 interface nodes and 4 modal coordinates")
+    k = body.K.copy()
+    k[13, :] = k[:, 13] = 0.0
+    np.save(tmp_path / "K.npy", k)
+    fails(bundle(), "K.npy", "modal coordinate 2 (row 14 of K) has no stiffness")

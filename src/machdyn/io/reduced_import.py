@@ -19,6 +19,7 @@ import io
 import json
 import math
 import re
+import stat
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -27,6 +28,7 @@ import yaml
 
 from ..elements.rigid import offset_transform, skew
 from ..errors import ModelError
+from ..model.limits import MAX_MAGNITUDE, MIN_MAGNITUDE
 from ..reduced import MASS_TOLERANCE, SYMMETRY_TOLERANCE, ReducedBody, check_reduced
 from . import nastran
 from .nastran import Labelled
@@ -35,10 +37,17 @@ from .nastran import Labelled
 FORMAT = "machdyn-reduced-1"
 #: Manifest file names looked for in a bundle folder, in this order.
 MANIFEST_NAMES = ("body.yaml", "body.yml", "body.json")
-#: Largest reduced body read (DOF): the matrices are dense.
-MAX_DOF = 20_000
-#: Largest manifest (bytes).
-MAX_MANIFEST_BYTES = 50_000_000
+# Limits of the reader (docs/model-format.md, "Limits"), checked before the work they bound.
+#: Largest reduced body read (DOF). The matrices are dense and every check of a body solves
+#: their eigenvalues, O(n^3): a body at the limit loads and is checked in seconds
+#: (``python benchmarks/bad_input.py``), and the file's size fields are compared with it
+#: before a matrix is allocated.
+MAX_DOF = 3_000
+#: Largest manifest (bytes), deepest nesting of its lists and mappings, and most values in
+#: it once YAML aliases are expanded (a manifest needs a few hundred, a depth of 4).
+MAX_MANIFEST_BYTES = 10_000_000
+MAX_MANIFEST_DEPTH = 64
+MAX_MANIFEST_VALUES = 250_000
 
 FIELDS = ("format", "name", "description", "units", "dofs_per_node", "nodes", "n_modes",
           "stiffness", "mass", "dof_order", "mass_properties", "node_sets", "modal_damping",
@@ -189,20 +198,135 @@ def rigid_properties(nodes: np.ndarray, dofs_per_node: int, M: np.ndarray):
 
 
 # ------------------------------------------------------------------ manifest (YAML/JSON)
-def _lines(node, path: tuple, out: dict, dupes: list) -> None:
+class _Refused(Exception):
+    """Well-formed YAML that the manifest reader will not read; ``mark`` is where."""
+
+    def __init__(self, message: str, mark):
+        super().__init__(message)
+        self.message = message
+        self.mark = mark
+
+
+try:  # libyaml scans and parses in C; composing stays in Python (below), with the limits
+    from yaml.cyaml import CParser as _CParser
+except ImportError:  # pragma: no cover - PyYAML without libyaml
+    _CParser = None
+_PARSER = ((_CParser,) if _CParser is not None
+           else (yaml.reader.Reader, yaml.scanner.Scanner, yaml.parser.Parser))
+#: an integer that YAML 1.1 would read as octal (010 is 8) or base 60 (1:30 is 90)
+_NOT_DECIMAL = re.compile(r"^[-+]?(?:0[0-9_]+|[0-9][0-9_]*(?::[0-5]?[0-9])+)$")
+
+
+class _ManifestLoader(yaml.composer.Composer, *_PARSER, yaml.constructor.SafeConstructor,
+                      yaml.resolver.Resolver):
+    """PyYAML's safe loader with the manifest's limits: nesting depth and the number of
+    values once aliases are expanded are counted while composing, before anything is
+    built or walked; an alias inside its own anchor and an integer YAML 1.1 would read as
+    octal or base 60 are refused."""
+
+    def __init__(self, stream):
+        if _CParser is not None:
+            _CParser.__init__(self, stream)
+        else:  # pragma: no cover
+            yaml.reader.Reader.__init__(self, stream)
+            yaml.scanner.Scanner.__init__(self)
+            yaml.parser.Parser.__init__(self)
+        yaml.composer.Composer.__init__(self)
+        yaml.constructor.SafeConstructor.__init__(self)
+        yaml.resolver.Resolver.__init__(self)
+        self._depth = 0
+        self._total = 0
+        self._sizes: dict[int, tuple[int, int]] = {}  # id(node) -> (values, height)
+
+    def _count(self, n: int, mark) -> None:
+        self._total += n
+        if self._total > MAX_MANIFEST_VALUES:
+            raise _Refused(f"more than {MAX_MANIFEST_VALUES:,} values once aliases (*name) "
+                           f"are expanded, the limit for a manifest ({_LIMITS})", mark)
+
+    def compose_node(self, parent, index):
+        mark = self.peek_event().start_mark
+        if self.check_event(yaml.AliasEvent):
+            node = super().compose_node(parent, index)
+            size = self._sizes.get(id(node))
+            if size is None:
+                raise _Refused("an alias refers to a list or mapping that contains it (a "
+                               "structure without end)", mark)
+            if self._depth + size[1] > MAX_MANIFEST_DEPTH:
+                raise _Refused(_too_deep(), mark)
+            self._count(size[0], mark)
+            return node
+        if self._depth >= MAX_MANIFEST_DEPTH:
+            raise _Refused(_too_deep(), mark)
+        self._count(1, mark)
+        self._depth += 1
+        try:
+            node = super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+        if isinstance(node, yaml.ScalarNode):
+            size = (1, 1)
+        else:
+            kids = (node.value if isinstance(node, yaml.SequenceNode)
+                    else [x for pair in node.value for x in pair])
+            below = [self._sizes[id(k)] for k in kids]
+            size = (1 + sum(n for n, _ in below), 1 + max((h for _, h in below), default=0))
+        self._sizes[id(node)] = size
+        return node
+
+    def flatten_mapping(self, node):  # merge keys (<<) copy values: count them too
+        before = {id(k) for k, _ in node.value}
+        super().flatten_mapping(node)
+        self._count(sum(self._sizes.get(id(k), (1, 1))[0] + self._sizes.get(id(v), (1, 1))[0]
+                        for k, v in node.value if id(k) not in before), node.start_mark)
+
+    def construct_yaml_int(self, node):
+        value = self.construct_scalar(node)
+        if _NOT_DECIMAL.match(value):
+            raise _Refused(f"{value}: YAML 1.1 reads this integer as octal (010 is 8) or "
+                           "base 60 (1:30 is 90); write it without leading zeros, or quote "
+                           "it", node.start_mark)
+        return super().construct_yaml_int(node)
+
+
+_ManifestLoader.add_constructor("tag:yaml.org,2002:int", _ManifestLoader.construct_yaml_int)
+_LIMITS = "docs/model-format.md, 'Limits'"
+
+
+def _too_deep() -> str:
+    return (f"lists and mappings are nested deeper than {MAX_MANIFEST_DEPTH} levels, the limit "
+            f"for a manifest ({_LIMITS}; a manifest needs 4)")
+
+
+def _compose(text: str):
+    """The YAML node tree of ``text`` within the limits (None for an empty document)."""
+    loader = _ManifestLoader(text)
+    try:
+        return loader, loader.get_single_node()
+    except BaseException:
+        loader.dispose()
+        raise
+
+
+def _lines(node, path: tuple, out: dict, dupes: list, seen: set) -> None:
+    """Line of every key and item by path (repeated keys of one mapping to ``dupes``); a
+    list or mapping reached again through an alias is walked once, at its first path."""
     out.setdefault(path, node.start_mark.line + 1)
+    if isinstance(node, yaml.ScalarNode) or id(node) in seen:
+        return
+    seen.add(id(node))
     if isinstance(node, yaml.MappingNode):
-        seen: dict = {}
+        first: dict = {}
         for k, v in node.value:
-            key = k.value
-            if key in seen:
-                dupes.append((k.start_mark.line + 1, path + (key,), seen[key]))
-            seen[key] = k.start_mark.line + 1
+            key = k.value if isinstance(k, yaml.ScalarNode) else f"<{k.id}>"
+            if key in first:
+                dupes.append((k.start_mark.line + 1, path + (key,), first[key]))
+            first[key] = k.start_mark.line + 1
             out[path + (key,)] = k.start_mark.line + 1
-            _lines(v, path + (key,), out, dupes)
+            _lines(v, path + (key,), out, dupes, seen)
     elif isinstance(node, yaml.SequenceNode):
         for i, v in enumerate(node.value):
-            _lines(v, path + (i,), out, dupes)
+            _lines(v, path + (i,), out, dupes, seen)
 
 
 def field_name(path: tuple) -> str:
@@ -212,46 +336,73 @@ def field_name(path: tuple) -> str:
     return out
 
 
+def _regular(path: Path, what: str) -> None:
+    """Refuse what is not a regular file before it is opened: a FIFO would block the read
+    until a writer comes (for good if none does), a device such as /dev/zero never ends."""
+    try:
+        mode = path.stat().st_mode
+    except FileNotFoundError:
+        _error(str(path), f"{what} does not exist")
+    except OSError as exc:
+        _error(str(path), f"cannot read {what}: {exc.strerror or exc}")
+    if stat.S_ISDIR(mode):
+        _error(str(path), f"is a folder, not {what}")
+    if not stat.S_ISREG(mode):
+        kind = ("a FIFO (named pipe)" if stat.S_ISFIFO(mode) else
+                "a device" if stat.S_ISCHR(mode) or stat.S_ISBLK(mode) else
+                "a socket" if stat.S_ISSOCK(mode) else "a special file")
+        _error(str(path), f"is {kind}, not a regular file; {what} must be a file")
+
+
 def _read_manifest(path: Path) -> tuple[dict, dict]:
     where = str(path)
+    _regular(path, "the manifest")
     try:
         with open(path, "rb") as fh:
             raw = fh.read(MAX_MANIFEST_BYTES + 1)
     except OSError as exc:
         _error(where, f"cannot read the manifest: {exc.strerror or exc}")
     if len(raw) > MAX_MANIFEST_BYTES:
-        _error(where, f"larger than {MAX_MANIFEST_BYTES:,} bytes: not a manifest (the "
-                      "matrices belong in their own files)")
+        _error(where, f"larger than {MAX_MANIFEST_BYTES:,} bytes, the limit for a manifest "
+                      f"({_LIMITS}): the matrices belong in their own files")
     try:
         text = raw.decode("utf-8-sig")
     except UnicodeDecodeError:
         _error(where, "is not UTF-8 text: a manifest is a small YAML or JSON text file")
     lines: dict = {}
-    if path.suffix.lower() == ".json":
+    dupes: list = []
+    is_json = path.suffix.lower() == ".json"
+    loader = None
+    try:  # JSON is YAML: the line of every field, for messages, and the limits for both
+        loader, node = _compose(text)
+        if node is not None:
+            _lines(node, (), lines, dupes, set())
+        if not is_json:
+            data = loader.construct_document(node) if node is not None else None
+    except _Refused as exc:
+        _error(f"{where}:{exc.mark.line + 1}", exc.message)
+    except yaml.YAMLError as exc:
+        problem = str(getattr(exc, "problem", None) or exc)
+        mark = getattr(exc, "problem_mark", None)
+        at = f"{where}:{mark.line + 1}" if mark is not None else where
+        if "nesting depth" in problem:  # libyaml's own limit, far beyond the manifest's
+            _error(at, _too_deep())
+        if not is_json:
+            _error(at, f"not valid YAML: {problem}")
+        lines, dupes = {}, []  # JSON that PyYAML does not read: no lines
+    finally:
+        if loader is not None:
+            loader.dispose()
+    if is_json:
         try:
             data = json.loads(text)
         except json.JSONDecodeError as exc:
             _error(f"{where}:{exc.lineno}", f"not valid JSON: {exc.msg}")
-        try:  # JSON is YAML: the line of every field, for messages
-            node = yaml.compose(text, Loader=yaml.SafeLoader)
-            if node is not None:
-                _lines(node, (), lines, [])
-        except yaml.YAMLError:
-            lines = {}
-    else:
-        dupes: list = []
-        try:
-            node = yaml.compose(text, Loader=yaml.SafeLoader)
-            if node is not None:
-                _lines(node, (), lines, dupes)
-            data = yaml.safe_load(text)
-        except yaml.YAMLError as exc:
-            mark = getattr(exc, "problem_mark", None)
-            at = f"{where}:{mark.line + 1}" if mark is not None else where
-            _error(at, f"not valid YAML: {getattr(exc, 'problem', None) or exc}")
-        if dupes:
-            line, p, first = dupes[0]
-            _error(f"{where}:{line}", f"{field_name(p)}: repeated key (first at line {first})")
+        except RecursionError:
+            _error(where, _too_deep())
+    if dupes:
+        line, p, first = dupes[0]
+        _error(f"{where}:{line}", f"{field_name(p)}: repeated key (first at line {first})")
     if not isinstance(data, dict):
         _error(where, f"a manifest is a mapping with 'format: {FORMAT}', 'nodes', "
                       "'stiffness', 'mass', ...")
@@ -445,19 +596,49 @@ def _finite(a: np.ndarray, file: str, name: str) -> None:
                      "every entry must be a finite number")
 
 
+def _magnitude(a: np.ndarray, file: str, name: str) -> None:
+    """The numbers of a matrix file within the limits of every number machdyn reads
+    (docs/model-format.md, "Limits"): no entry beyond ±MAX_MAGNITUDE, and the largest at
+    least MIN_MAGNITUDE unless all are 0 (smaller entries beside it are round-off). Beyond
+    them, squares and products of the entries (eigenvalues, frequencies, responses)
+    overflow to infinity or underflow to 0."""
+    if not a.size:
+        return
+    flat = np.abs(np.asarray(a, dtype=float)).ravel()
+    k = int(np.argmax(flat))
+    big = float(flat[k])
+    at = (f" (row {k // a.shape[1] + 1}, column {k % a.shape[1] + 1})" if a.ndim == 2
+          else "")
+    if big > MAX_MAGNITUDE:
+        _error(file, f"{name} has an entry of {big:.3g}{at}, beyond ±{MAX_MAGNITUDE:.0e}, the "
+                     f"largest number machdyn reads ({_LIMITS}); are the units right?")
+    if 0 < big < MIN_MAGNITUDE:
+        _error(file, f"the largest entry of {name} is {big:.3g}{at}: every entry is closer to "
+                     f"0 than {MIN_MAGNITUDE:.0e}, the smallest number besides 0 machdyn reads "
+                     f"({_LIMITS}); are the units right?")
+
+
+def _too_large(file: str, name: str, rows: int, cols: int | None = None) -> None:
+    if rows > MAX_DOF or (cols is not None and cols > MAX_DOF):
+        size = f"{rows:,}x{cols if cols is not None else rows:,}"
+        _error(file, f"{name} is {size}, more than the {MAX_DOF:,} DOF machdyn reads for a "
+                     f"reduced body ({_LIMITS}); reduce the body to fewer interface nodes "
+                     "or modes")
+
+
 def _square(a, file: str, name: str) -> np.ndarray:
-    a = np.asarray(a)
+    a = np.asarray(a) if not isinstance(a, np.ndarray) else a
     if a.dtype.kind == "c":
         _error(file, f"{name} is complex; a stiffness or mass matrix is real")
     if a.dtype.kind not in "fiu":
         _error(file, f"{name} holds {a.dtype} values, not numbers")
+    if a.ndim == 2:
+        _too_large(file, name, a.shape[0], a.shape[1])
     if a.ndim != 2 or a.shape[0] != a.shape[1]:
         _error(file, f"{name} has shape {a.shape}, not a square matrix")
-    if a.shape[0] > MAX_DOF:
-        _error(file, f"{name} is {a.shape[0]}x{a.shape[0]}, more than the {MAX_DOF:,} DOF "
-                     "machdyn reads for a reduced body")
     a = np.asarray(a, dtype=float)
     _finite(a, file, name)
+    _magnitude(a, file, name)
     return a
 
 
@@ -468,19 +649,21 @@ def _sniff_matrix_market(path: Path) -> bool:
 
 
 def _matrix_market(path: Path, name: str) -> np.ndarray:
+    """A Matrix Market file, its header (size, entry count) checked before it is read."""
     import scipy.io as sio
 
     try:
-        rows, cols, _entries, _fmt, field, _sym = sio.mminfo(str(path))
+        rows, cols, entries, fmt, field, _sym = sio.mminfo(str(path))
     except Exception as exc:
         _error(str(path), f"not a Matrix Market file scipy can read: {exc}")
     if field not in ("real", "integer", "double"):
         _error(str(path), f"{name} is a Matrix Market '{field}' matrix; it must be real")
+    _too_large(str(path), name, rows, cols)
     if rows != cols:
         _error(str(path), f"{name} is {rows}x{cols}, not a square matrix")
-    if rows > MAX_DOF:
-        _error(str(path), f"{name} is {rows}x{rows}, more than the {MAX_DOF:,} DOF machdyn "
-                          "reads for a reduced body")
+    if fmt == "coordinate" and not 0 <= entries <= rows * cols:
+        _error(str(path), f"the header gives {entries:,} entries for a {rows}x{cols} matrix, "
+                          f"which has at most {rows * cols:,}")
     try:
         a = sio.mmread(str(path))
     except Exception as exc:
@@ -525,6 +708,7 @@ def read_abaqus_matrix(path: str | Path, name: str = "") -> Labelled:
         _error(str(path), "has no matrix entries (lines 'node, dof, node, dof, value')")
     vals = np.array(vals)
     _finite(vals, str(path), name)
+    _magnitude(vals, str(path), name)
     return Labelled(name, str(path), np.array(rows, dtype=np.int64),
                     np.array(cols, dtype=np.int64), vals, one_triangle=True, kind="node")
 
@@ -555,8 +739,7 @@ class _Files:
         shown = str(path)
         if not path.exists():
             _error(shown, f"the {role} matrix file does not exist ({where})")
-        if path.is_dir():
-            _error(shown, f"is a folder, not a {role} matrix file ({where})")
+        _regular(path, f"the {role} matrix file ({where})")
         suffix = path.suffix.lower()
         label = "K" if role == "stiffness" else "M"
         if suffix == ".npy":
@@ -585,6 +768,7 @@ class _Files:
             chosen = nastran.choose(nastran.dmig_names(model), name, cands, role, shown)
             lab = nastran.dmig(model, chosen, shown)
             _finite(lab.values, shown, f"DMIG {chosen}")
+            _magnitude(lab.values, shown, f"DMIG {chosen}")
             return _Matrix(shown, chosen, labelled=lab, geometry=geom)
         _error(shown, f"unknown matrix file type {suffix or '(no extension)'!r} ({where}); "
                       "machdyn reads .mtx (Matrix Market or Abaqus matrix input), .npy, "
@@ -599,18 +783,37 @@ class _Files:
                 if name is None and {"format", "shape", "data"} <= set(keys):
                     import scipy.sparse as sp
 
-                    a = sp.load_npz(path).toarray()  # a scipy.sparse.save_npz file
+                    shape = np.asarray(z["shape"]).ravel()  # a scipy.sparse.save_npz file
+                    if shape.size == 2 and shape.dtype.kind in "iu":
+                        _too_large(shown, label, int(shape[0]), int(shape[1]))
+                    a = sp.load_npz(path).toarray()
                     return _square(a, shown, label)
                 key = name or label
                 if key not in keys:
                     _error(shown, f"has no array {key!r} (arrays in the file: "
                                   f"{', '.join(keys) or 'none'}); name it as file.npz:NAME")
+                shape = _npz_shape(z, key)
+                if shape is not None and len(shape) == 2:
+                    _too_large(shown, key, shape[0], shape[1])
                 a = z[key]
         except ModelError:
             raise
         except Exception as exc:
             _error(shown, f"not a .npz archive numpy can read: {exc}")
         return _square(a, shown, key)
+
+
+def _npz_shape(z, key: str) -> tuple | None:
+    """The shape of array ``key`` of an open .npz from its header, without reading it."""
+    try:
+        with z.zip.open(f"{key}.npy") as fh:
+            fmt = np.lib.format
+            version = fmt.read_magic(fh)
+            header = fmt.read_array_header_1_0 if version == (1, 0) else fmt.read_array_header_2_0
+            shape = header(fh)[0]
+    except Exception:  # noqa: BLE001 - numpy's own reader reports what is wrong
+        return None
+    return tuple(int(x) for x in shape)
 
 
 # ------------------------------------------------------------------- DOF order, assembly
@@ -643,6 +846,10 @@ def _order(mats: list[Labelled], scheme: str, node_ids: list | None, dpn: int | 
         parts.append(np.array(all_labels, dtype=np.int64).reshape(-1, 2))
     labels = np.unique(np.concatenate(parts), axis=0)
     names = " and ".join(sorted({m.name for m in mats}))
+    if len(labels) > MAX_DOF:  # before a matrix of that size is allocated
+        _error(where, f"{names} {'have' if ' and ' in names else 'has'} {len(labels):,} "
+                      f"distinct rows (node and component), more than the {MAX_DOF:,} DOF "
+                      f"machdyn reads for a reduced body ({_LIMITS})")
     has = "have" if " and " in names else "has"
     kind = "grid" if scheme == "nastran" else "node"
     if scheme == "nastran":
@@ -818,6 +1025,32 @@ def _definite(K: np.ndarray, M: np.ndarray, files: dict) -> None:
                            "that this is the mass matrix")
 
 
+def _no_stiffness(K: np.ndarray, n_nodes: int, d: int, file: str) -> None:
+    """A K without a single non-zero entry (decided exactly, no tolerance) leaves the nodes
+    free of each other; only one node alone, without modes, has K = 0 (rigid motions)."""
+    if K.shape[0] > d and not np.any(K):
+        what = (f"{n_nodes} interface nodes" if n_nodes > 1 else "one interface node")
+        extra = K.shape[0] - d * n_nodes
+        if extra:
+            what += f" and {extra} modal coordinate{'s' if extra > 1 else ''}"
+        _error(file, f"K is zero: a body of {what} has no stiffness at all (its nodes would "
+                     "move freely against each other); check that this file is the "
+                     "stiffness matrix and that it was written out")
+
+
+def _modal_stiffness(K: np.ndarray, n_nodes: int, d: int, file: str) -> None:
+    """A modal coordinate with K_ii = 0 (so, K being positive semi-definite, its whole row)
+    is a fixed-interface mode of no frequency: a free motion inside the body."""
+    diag = np.diag(K)[d * n_nodes:]
+    bad = np.nonzero(~(diag > 0))[0]
+    if bad.size:
+        i = d * n_nodes + int(bad[0])
+        _error(file, f"modal coordinate {int(bad[0]) + 1} (row {i + 1} of K) has no "
+                     f"stiffness, K[{i + 1}, {i + 1}] = {K[i, i]:.3g}: a fixed-interface "
+                     "mode has a positive modal stiffness (its omega^2 times its modal "
+                     "mass), and a coordinate without one is a free motion inside the body")
+
+
 def _unit_hint(ratio: float, units: Units) -> str:
     for f in (1e3, 1e6, 1e9):
         for r in (f, 1 / f):
@@ -848,7 +1081,9 @@ def _finish(raw: _Raw, spec: _Spec | None, units: Units, where: str, source: str
     K, M = to_si(raw.K, raw.M, m, d, nm, units)
     K = 0.5 * (K + K.T)
     M = 0.5 * (M + M.T)
+    _no_stiffness(K, m, d, raw.files["K"])
     _definite(K, M, raw.files)
+    _modal_stiffness(K, m, d, raw.files["K"])
     nodes = np.asarray(raw.nodes, float) * units.length
     mass, centre, inertia, trans = rigid_properties(nodes, d, M)
     size = max(float(np.ptp(nodes, axis=0).max()), 1e-3)
@@ -965,10 +1200,8 @@ def _manifest_path(path: Path) -> Path:
 def read_bundle(path: str | Path) -> ReducedBody:
     """A bundle: its manifest (``body.yaml`` or ``.json``), or the folder that holds it."""
     path = _manifest_path(Path(path))
-    where = str(path)
-    if not path.is_file():
-        _error(where, "the manifest does not exist")
     data, lines = _read_manifest(path)
+    where = str(path)
 
     def at(p: tuple) -> str:
         for k in range(len(p), -1, -1):
@@ -1083,8 +1316,7 @@ def _open_pair(path, what: str, units, stiffness, mass):
     matrices (by name, or the default names)."""
     path = Path(path)
     where = str(path)
-    if not path.is_file():
-        _error(where, f"{what} does not exist")
+    _regular(path, what)
     try:
         u = parse_units(units)
     except ValueError as exc:
@@ -1182,6 +1414,7 @@ def load_reduced(path: str | Path, *, units=None) -> ReducedBody:
         _error(shown, "the file does not exist")
     if p.is_dir():
         return read_bundle(p)
+    _regular(p, "a reduced body")
     suffix = p.suffix.lower()
     kind = {".yaml": "manifest", ".yml": "manifest", ".json": "manifest", ".op4": "op4",
             ".mtx": "matrix", ".mm": "matrix", ".npy": "matrix", ".npz": "matrix"}.get(
