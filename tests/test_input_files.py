@@ -25,20 +25,21 @@ def test_a_device_as_the_model_file_is_refused(capsys):
 
 
 def test_a_joint_to_the_ground_may_name_the_moving_beam_first():
-    """A spring written `bodies: [bar, ground]` on a beam that an axis moves is the same
-    joint as `[ground, bar]` (before: KeyError 'ground' in prepare)."""
+    """Springs written `bodies: [bar, ground]` on a beam that an axis moves: their points
+    move with the ground (docs/model-format.md: with body b), so the bar slides over them.
+    At X = 0.05 m that is the bar with springs `[ground, bar]` 0.05 m further back along
+    it (before: KeyError 'ground' in prepare)."""
     from helpers import beam, slender_section
 
     from machdyn.joints.linear import LinearLaw
 
-    def model(first_bar):
-        sides = (("bar", "ground"), ("ground", "bar"))[0 if first_bar else 1]
+    def model(sides, at):
         bar = beam("bar", 1.0, 8, slender_section(0.05, 0.03))
         springs = tuple(machdyn.SpringJoint(f"s{i}", *sides, (x, 0, 0), LinearLaw((1e7,) * 6))
-                        for i, x in enumerate((0.2, 0.8)))
+                        for i, x in enumerate(at))
         return machdyn.Model((bar,), springs, (machdyn.Axis("X", (1, 0, 0), -0.1, 0.1,
                                                             ("bar",)),))
 
-    f = [machdyn.modes_at(model(first), {"X": 0.05}, n=4).frequency_hz
-         for first in (True, False)]
-    assert f[0] == pytest.approx(f[1], rel=1e-12)
+    over = machdyn.modes_at(model(("bar", "ground"), (0.2, 0.8)), {"X": 0.05}, n=4)
+    along = machdyn.modes_at(model(("ground", "bar"), (0.15, 0.75)), {"X": 0.05}, n=4)
+    assert over.frequency_hz == pytest.approx(along.frequency_hz, rel=1e-10)
