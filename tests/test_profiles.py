@@ -464,5 +464,23 @@ def test_read_waypoints_bad_input(tmp_path, text, message):
 
 
 def test_read_waypoints_missing_file(tmp_path):
-    with pytest.raises(ValueError, match="nothing.csv: cannot read the waypoint file"):
+    with pytest.raises(ValueError, match="the waypoint file .*nothing.csv: no such file"):
         read_waypoints(tmp_path / "nothing.csv")
+
+
+def test_read_waypoints_takes_regular_utf8_files_within_limits(tmp_path):
+    """A folder, a device and a FIFO are refused before they are read (a FIFO would wait
+    for a writer for good, /dev/zero never ends); UTF-16 text is named as such."""
+    import os
+
+    fifo = tmp_path / "w.fifo"
+    os.mkfifo(fifo)
+    for path, words in ((tmp_path, "is a folder"), ("/dev/zero", "a character device"),
+                        (fifo, "a FIFO (named pipe)")):
+        with pytest.raises(ValueError, match="not a regular file") as e:
+            read_waypoints(path)
+        assert words in str(e.value)
+    utf16 = tmp_path / "w16.csv"
+    utf16.write_text("t_s,X_m\n0,0\n1,1\n", encoding="utf-16")
+    with pytest.raises(ValueError, match="not UTF-8 text.*UTF-16"):
+        read_waypoints(utf16)

@@ -217,7 +217,18 @@ def test_simulate_waypoints_and_an_scurve_to_t1(capsys, slider_file, slider, tmp
     (["--move", "X=0:1", "--t", "0:1", "--zeta", "1.5"], "--zeta must be a damping ratio"),
     (["--t", "0:1"], "no motion: give --move"),
     (["--move", "X=0:1"], "--t is needed"),
-    (["--waypoints", "no/such.csv"], "cannot read the waypoint file"),
+    (["--waypoints", "no/such.csv"], "the waypoint file no/such.csv: no such file"),
+    # option ranges: a move the step cannot resolve, limits no machine axis has
+    (["--move", "X=0:1", "--t", "0:1e-12"], "lasts 1e-12 s, less than 10 steps of --dt"),
+    (["--move", "X=0:1", "--t", "0:0.0005"], "less than 10 steps of --dt 0.0001 s"),
+    (["--move", "X=0:1", "--t", "0", "--v", "1", "--a", "1e300"], "--a 1e+300 is beyond"),
+    (["--move", "X=0:1", "--t", "0", "--v", "1e300", "--a", "1"], "--v 1e+300 is beyond"),
+    (["--move", "X=0:1", "--t", "0", "--v", "1", "--a", "1", "--j", "1e300", "--profile",
+      "scurve"], "--j 1e+300 is beyond"),
+    (["--move", "X=0:1", "--t", "1e6:2e6"], "T0 = 1e+06 s is later than 100000 s"),
+    (["--move", "X=0:1", "--t", "0:1", "--dt", "1e-9"], "steps, more than the"),
+    # the waypoint file must be a regular file (a device or FIFO would never end)
+    (["--waypoints", "/dev/zero"], "/dev/zero is a character device, not a regular"),
 ])
 def test_simulate_bad_input_exits_2(capsys, slider_file, args, words):
     code, out, err = run(capsys, "simulate", slider_file, *args)
@@ -237,6 +248,46 @@ def test_simulate_bad_waypoint_files(capsys, slider_file, tmp_path, text, words)
     wp.write_text(text)
     code, out, err = run(capsys, "simulate", slider_file, "--waypoints", wp)
     assert code == 2 and words in err and "Traceback" not in err
+
+
+def test_simulate_refuses_a_fifo_a_huge_file_and_too_many_waypoints(capsys, slider_file,
+                                                                    tmp_path):
+    """Waypoint files are read within limits: a FIFO is refused without opening it (it
+    would wait for a writer for good), a file over the size limit without reading it, and
+    one with too many rows at the first row past the limit."""
+    import os
+
+    from machdyn.motion.profiles import MAX_WAYPOINT_BYTES, MAX_WAYPOINTS
+
+    fifo = tmp_path / "moves.fifo"
+    os.mkfifo(fifo)
+    big = tmp_path / "big.csv"
+    with open(big, "wb") as f:
+        f.truncate(MAX_WAYPOINT_BYTES + 1)  # sparse: no bytes written
+    many = tmp_path / "many.csv"
+    many.write_text("t_s,X_m\n" + "".join(f"{k * 0.01:.2f},0\n"
+                                          for k in range(MAX_WAYPOINTS + 2)))
+    for path, words in ((fifo, "is a FIFO (named pipe), not a regular file"),
+                        (big, "more than the limit of 10,000,000"),
+                        (many, f"more than {MAX_WAYPOINTS:,} waypoints")):
+        code, out, err = run(capsys, "simulate", slider_file, "--waypoints", path)
+        assert code == 2 and words in err and "Traceback" not in err, err
+
+
+@pytest.mark.parametrize("text, words", [
+    # an interval of a nanosecond: far below the step
+    ("t_s,X_m\n0,0\n1e-9,0.001\n1,0.002\n", "waypoint interval 1 of axis X lasts 1e-09 s"),
+    # a zig-zag that returns to its start: it needs more samples of the reduced matrices
+    # than one run may have (a bound on the work), refused before they are computed
+    ("t_s,X_m\n" + "".join(f"{0.002 * k:g},{0.0 if k in (0, 2000) else 0.1 * (-1) ** k}\n"
+                           for k in range(2001)), "samples of the reduced matrices"),
+])
+def test_simulate_waypoints_beyond_the_step_or_the_work_bound(capsys, slider_file, tmp_path,
+                                                              text, words):
+    wp = tmp_path / "moves.csv"
+    wp.write_text(text)
+    code, out, err = run(capsys, "simulate", slider_file, "--waypoints", wp)
+    assert code == 2 and words in err and "Traceback" not in err, err
 
 
 def test_simulate_out_onto_a_foreign_folder_writes_nothing(capsys, slider_file, tmp_path):

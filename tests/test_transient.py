@@ -126,7 +126,7 @@ def test_a_move_at_zero_acceleration_excites_nothing(slide, gantry):
 
 
 # ------------------------------------------------------------------ a mass crossing a beam
-def _beam_crossing(alpha, length=4.0, n=24, mass_ratio=1e-3):
+def _beam_crossing(alpha, length=4.0, n=24, mass_ratio=1e-3, guide=1.0e11):
     from machdyn.sections import from_properties
 
     b, h = 0.06, 0.12  # a steel bar, bending about its stiff axis in the vertical plane
@@ -160,7 +160,7 @@ joints:
     direction: [1, 0, 0]
     normal: [0, 0, 1]
     carriages: [{{name: wheel, at: [0, 0, 0]}}]
-    law: {{type: constant, normal: 1.0e11, lateral: 1.0e11}}
+    law: {{type: constant, normal: {guide}, lateral: {guide}}}
   - {{name: drive, type: linear_motor, bodies: [ground, car], at: [0, 0, 0], direction: [1, 0, 0],
      stiffness: 1.0e3}}
 points:
@@ -435,3 +435,165 @@ def test_a_rotary_axis_accelerating_loads_its_rotor_through_its_inertia():
     assert np.abs(err[:, 2]).max() < 1e-12  # nothing along the axis
     np.testing.assert_allclose(np.hypot(err[:, 0], err[:, 1]), 0.1 * np.abs(theta),
                                atol=5e-3 * 0.1 * np.abs(theta).max())
+
+
+# ------------------------------------------------------------------ issue 19: transients
+def _crossing_daf(alpha, mass, steps=4000, n=24):
+    """A light cart of ``mass`` (kg) carrying 100 N across the simply supported beam at
+    alpha = c / c_cr: its dynamic amplification (largest midspan deflection over the static
+    one) and Fryba's series' at the same times, and the run."""
+    length = 4.0
+    sec_mass = 7850.0 * 0.06 * 0.12 * length
+    model, speed, force, ei, mu, w1 = _beam_crossing(alpha, length, n=n,
+                                                     mass_ratio=mass / sec_mass)
+    t_cross = length / speed
+    prof = Ramp(-speed, length + speed, -1.0, (length + 2 * speed) / speed - 1.0)
+    res = simulate(model, {"X": prof}, t_cross, dt=t_cross / steps, points=("middle",),
+                   n_modes=12, loads={"load": (0.0, 0.0, -force)})
+    got = -(res.error[:, 0, 2] - res.error[0, 0, 2])
+    static = force * length**3 / (48 * ei)
+    exact = fryba_midspan(res.time, alpha, force, length, ei, w1)
+    return got.max() / static, exact.max() / static, res
+
+
+def test_a_cart_crossing_where_the_sampling_rate_meets_the_first_mode():
+    """At alpha = 0.0125 the path's samples (every 1/40 of the travel) come at the beam's
+    first frequency. Coupled at its true place between samples (not by blending the two
+    sampled couplings, which parametrically excited the mode: DAF 1.1 % low), the cart's
+    dynamic amplification is Fryba's moving-force series' (eq. 1.29) to 2e-4 (a light
+    cart: 1e-4 of the beam's mass)."""
+    daf, series, _ = _crossing_daf(0.0125, 0.02)
+    assert abs(daf - series) < 2e-4, (daf, series)
+
+
+def test_a_carriage_between_samples_couples_where_it_is(gantry):
+    """Between two samples of the path each moving carriage's (and the ball screw's) rows
+    in the basis are those of the coupling at its true place: the placement at that pose,
+    to round-off, also across the cross-beam's elements."""
+    from machdyn.analysis.transient import reduce_path
+    from machdyn.threads import blas_threads_small
+
+    prof = trapezoid(-0.3, 0.3, 0.1, 1.0, 5.0)
+    with blas_threads_small():
+        red = reduce_path(gantry, {"X": prof}, prof.t1, points=("tcp",), n_modes=6)
+    st = machdyn.prepare(gantry)
+    k = red.times.size // 2
+    keys = {c.key: c for c in machdyn.place(st, red.poses[k]).connections}
+    tracked = [jj for jj, t in enumerate(red.tracks) if t is not None]
+    assert len(tracked) == 5  # the saddle's four carriages and its screw
+    checked = 0
+    for t in np.linspace(red.times[k], red.times[k + 1], 7)[1:-1]:
+        x = float(prof.position(t))
+        pl = machdyn.place(st, {"X": x})
+        conns = [c for c in pl.connections if c.key in keys and c.key[1] in
+                 ("x_guides", "x_screw")]
+        for jj, c in zip(tracked, conns):
+            exact = c.B @ red.basis[c.dofs]
+            got = red.tracks[jj].at(np.array([x]))[0]
+            np.testing.assert_allclose(got, exact, rtol=0, atol=1e-12 * np.abs(exact).max())
+            checked += 1
+    assert checked == 25
+
+
+def test_the_basis_does_not_depend_on_how_light_the_cart_is():
+    """A 0.01 kg and a 0.001 kg cart: the basis keeps the same directions (each static
+    response counted by what it carries, not against the largest candidate of the body),
+    and the dynamic amplification is the same to the carts' inertia (1e-5) and Fryba's
+    series' to 1e-4."""
+    runs = [_crossing_daf(0.25, m, steps=2000) for m in (0.01, 0.001)]
+    (d1, s1, r1), (d2, s2, r2) = runs
+    assert r1.basis_size == r2.basis_size
+    assert abs(d1 - d2) < 5e-5
+    assert abs(d1 - s1) < 1e-4 and abs(d2 - s2) < 1e-4, (d1, d2, s1)
+
+
+def test_hht_is_second_order_where_the_matrices_change():
+    """A cart crossing a beam (the stiffness changes at every step): HHT-alpha at alpha =
+    -0.3 against the same reduced equations integrated by an explicit Runge-Kutta of order
+    8 to 1e-10: the error of the midspan deflection falls as dt^2 (slope of log error
+    against log dt above 1.8; with the new step's matrices in the alpha-weighted old
+    force it was 1.0)."""
+    from scipy.integrate import solve_ivp
+
+    from machdyn.analysis.transient import reduce_path
+    from machdyn.threads import blas_threads_small
+
+    with blas_threads_small():  # small dense algebra: threads only cost time
+        _second_order_check(solve_ivp, reduce_path)
+
+
+def _second_order_check(solve_ivp, reduce_path):
+    model, speed, force, ei, mu, w1 = _beam_crossing(0.5, 4.0, n=8, mass_ratio=2e-2,
+                                                     guide=2e7)
+    t_end = 0.6 * 4.0 / speed
+    prof = Ramp(0.2 - speed, 0.2 + 10 * speed, -1.0, 10.0)  # already at speed at t = 0
+    kw = dict(points=("middle",), n_modes=6, loads={"load": (0.0, 0.0, -force)})
+    red = reduce_path(model, {"X": prof}, t_end, **kw)
+    tracked = [jj for jj, t in enumerate(red.tracks) if t is not None]
+
+    # the rest of the stiffness and the joints that do not move, at each sample
+    fixed = red.K + sum(np.einsum("kir,kij,kjs->krs", red.moving_B[:, jj],
+                                  red.moving_K[:, jj], red.moving_B[:, jj])
+                        for jj in range(red.moving_B.shape[1]) if jj not in tracked)
+
+    def stiffness(t):
+        """The reduced stiffness at time t: the rest and the fixed joints linear between
+        samples, each tracked joint at the cart's place."""
+        k = min(max(int(np.searchsorted(red.times, t, side="right")) - 1, 0),
+                red.times.size - 2)
+        w = (t - red.times[k]) / (red.times[k + 1] - red.times[k])
+        out = (1 - w) * fixed[k] + w * fixed[k + 1]
+        for jj in tracked:
+            b = red.tracks[jj].at(np.array([float(prof.position(t))]))[0]
+            kj = (1 - w) * red.moving_K[k, jj] + w * red.moving_K[k + 1, jj]
+            out += b.T @ kj @ b
+        return out
+
+    r = red.M.shape[1]
+    m, f = red.M[0], red.g[0]
+    u0 = np.linalg.solve(red.stiffness_at(0), f)
+
+    def rhs(t, y):
+        return np.concatenate([y[r:], np.linalg.solve(m, f - stiffness(t) @ y[:r])])
+
+    ref = solve_ivp(rhs, (0.0, t_end), np.concatenate([u0, np.zeros(r)]), method="DOP853",
+                    rtol=1e-10, atol=1e-12 * np.abs(u0).max(), dense_output=True)
+    row = red.out[0, 0, 2]  # the midspan's vertical motion
+    dts, errors = [], []
+    for n in (200, 400, 800):
+        res = simulate(model, {"X": prof}, t_end, dt=t_end / n, reduced=red, alpha=-0.3, **kw)
+        q = ref.sol(res.time)[:r].T
+        errors.append(np.abs((res.modal - q) @ row).max() / np.abs((q - u0) @ row).max())
+        dts.append(t_end / n)
+    slope = np.polyfit(np.log(dts), np.log(errors), 1)[0]
+    assert slope > 1.8, (errors, slope)
+
+
+def test_a_run_never_ends_before_its_duration_nor_reports_what_came_after_the_move(slide):
+    """0.75 s at dt = 0.0149 s is 50.3 steps: the run takes 51 (it ended at 0.745 s, before
+    the move did); and a run that ends while the command still moves has no overshoot
+    "after the command stops" (None), only its tracking error."""
+    prof = trapezoid(0.0, 0.3, 0.02, 1.0, 20.0)
+    res = simulate(slide, {"X": prof}, 0.75, dt=0.0149)
+    assert res.time[-1] >= 0.75 and res.time.size == 52
+    short = simulate(slide, {"X": prof}, 0.5 * prof.t1, dt=1e-4)
+    s = summarise(short, "tcp")
+    assert not s.command_stopped
+    assert s.overshoot_m is None and s.settling_time_s is None
+    assert s.max_tracking_error_m > 0
+    done = summarise(simulate(slide, {"X": prof}, prof.t1 + 0.05, dt=1e-4), "tcp")
+    assert done.command_stopped and done.overshoot_m is not None
+
+
+def test_a_run_that_would_store_too_much_is_refused_before_it_starts(slide):
+    """The stored series are bounded: 40 million steps kept every step would need more
+    than the limit of values, so the run is refused before the reduction, naming
+    ``every``; the integration itself works block by block (its memory does not grow with
+    the steps)."""
+    from machdyn.errors import MachdynError
+
+    prof = trapezoid(0.0, 0.3, 0.02, 1.0, 20.0)
+    with pytest.raises(MachdynError, match=r"40,000,000 steps kept every 1 would store"):
+        simulate(slide, {"X": prof}, 40.0, dt=1e-6)
+    with pytest.raises(MachdynError, match="at most 50,000,000"):
+        simulate(slide, {"X": prof}, 60.0, dt=1e-6, every=100)

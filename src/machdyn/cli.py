@@ -716,6 +716,14 @@ def _print_sweep(result) -> None:
 SETTLE_TIME = 0.5
 #: A run keeps at most this many steps in memory (more are thinned before the summary).
 MAX_STORED_STEPS = 1_000_000
+#: A move (and each waypoint interval) lasts at least this many steps of --dt.
+MIN_MOVE_STEPS = 10
+#: Times of --t (s) and the motion limits --v, --a, --j (SI; rotary axes in rad) lie
+#: within these bounds: beyond them a machine axis is not what is meant.
+MAX_TIME = 1.0e5
+MOTION_LIMITS = {"--v": (1.0e3, "m/s, or rad/s on a rotary axis"),
+                 "--a": (1.0e5, "m/s^2, or rad/s^2 on a rotary axis"),
+                 "--j": (1.0e8, "m/s^3, or rad/s^3 on a rotary axis")}
 
 
 def parse_move(text: str, model) -> tuple[str, float, float]:
@@ -748,12 +756,39 @@ def parse_times(text: str) -> tuple[float, float | None]:
                          "must be >= 0")
     if t1 is not None and not t1 > t0:
         raise UsageError(f"--t: T1 = {t1:g} s must be later than T0 = {t0:g} s")
+    for name, t in (("T0", t0), ("T1", t1)):
+        if t is not None and t > MAX_TIME:
+            raise UsageError(f"--t: {name} = {t:g} s is later than {MAX_TIME:g} s, the "
+                             "longest run this command takes")
     return t0, t1
+
+
+def _check_move_time(profiles: dict, dt: float, option: str) -> None:
+    """Every move lasts at least :data:`MIN_MOVE_STEPS` steps of ``dt``, and so does every
+    waypoint interval: a shorter one is not resolved by the time step."""
+    for axis, p in profiles.items():
+        if hasattr(p, "times"):
+            gaps = np.diff(p.times)
+            what = [f"waypoint interval {i + 1} of axis {axis}" for i in range(gaps.size)]
+        elif p.stop != p.start:
+            gaps, what = np.array([p.t1 - p.t0]), [f"the move of axis {axis}"]
+        else:
+            continue
+        short = np.flatnonzero(gaps < MIN_MOVE_STEPS * dt)
+        if short.size:
+            i = int(short[0])
+            raise UsageError(f"{option}: {what[i]} lasts {gaps[i]:.6g} s, less than "
+                             f"{MIN_MOVE_STEPS} steps of --dt {dt:g} s; give a longer one "
+                             "or a smaller --dt")
 
 
 def _limit(value: float | None, option: str, unit: str) -> float | None:
     if value is not None and not (math.isfinite(value) and value > 0):
         raise UsageError(f"{option} must be a limit > 0 ({unit}), got {value:g}")
+    top = MOTION_LIMITS.get(option, (math.inf,))[0]
+    if value is not None and value > top:
+        raise UsageError(f"{option} {value:g} is beyond what a machine axis does: give at "
+                         f"most {top:g} ({unit})")
     return value
 
 
@@ -782,6 +817,7 @@ def move_profiles(args, model, fixed: dict) -> tuple[dict, str]:
             profiles = read_waypoints(args.waypoints)
         except ValueError as exc:
             raise UsageError(f"--waypoints: {exc}") from None
+        _check_move_time(profiles, args.dt, f"--waypoints {args.waypoints}")
         rot = _rotary(model)
         for axis, wp in profiles.items():
             if axis not in rot:
@@ -794,6 +830,10 @@ def move_profiles(args, model, fixed: dict) -> tuple[dict, str]:
             t = np.linspace(wp.t0, wp.t1, 2001)
             _check_travel(model, fixed, axis, np.concatenate([wp.positions, wp.position(t)]),
                           f"--waypoints {axis}")
+            if wp.t1 > MAX_TIME:
+                raise UsageError(f"--waypoints: {args.waypoints}: the last time "
+                                 f"{wp.t1:g} s is later than {MAX_TIME:g} s, the longest "
+                                 "run this command takes")
         return profiles, "waypoints"
     if not args.move:
         raise UsageError("no motion: give --move AXIS=START:STOP (with --t T0:T1) or "
@@ -818,13 +858,19 @@ def move_profiles(args, model, fixed: dict) -> tuple[dict, str]:
                              "by --t T0:T1 alone")
         if t1 is None:
             raise UsageError("--profile ramp needs --t T0:T1, the start and end of the move")
-        return {a: Ramp(s, e, t0, t1) for a, (s, e) in moves.items()}, kind
+        out = {a: Ramp(s, e, t0, t1) for a, (s, e) in moves.items()}
+        _check_move_time(out, args.dt, "--t")
+        return out, kind
     if not limits_given:
         if t1 is None:
             raise UsageError(f"--t {args.t}: a {kind} from T0 alone needs the limits --v and "
                              "--a" + (" and --j" if kind == "scurve" else "")
                              + "; or give its end, --t T0:T1")
         T = t1 - t0
+        if T < MIN_MOVE_STEPS * args.dt:
+            raise UsageError(f"--t {args.t}: the move "
+                             f"lasts {T:.6g} s, less than {MIN_MOVE_STEPS} steps of --dt "
+                             f"{args.dt:g} s; give a longer one or a smaller --dt")
         if kind == "scurve":
             return {a: SCurve(s, e, t0, t1, T / 3, T / 9) for a, (s, e) in moves.items()}, kind
         return {a: Trapezoid(s, e, t0, t1, T / 3) for a, (s, e) in moves.items()}, kind
@@ -847,6 +893,10 @@ def move_profiles(args, model, fixed: dict) -> tuple[dict, str]:
         profiles = synchronise(moves, t0, {ax: (v, a, j) for ax in moves}, kind)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
+    _check_move_time(profiles, args.dt, "--v/--a" + ("/--j" if kind == "scurve" else ""))
+    if max(p.t1 for p in profiles.values()) > MAX_TIME:
+        raise UsageError(f"the move under these limits ends after {MAX_TIME:g} s, the longest "
+                         "run this command takes; give larger limits")
     return profiles, kind
 
 
@@ -924,7 +974,12 @@ def cmd_simulate(args) -> int:
                          f"({duration:g} s)")
     damping = model_damping(model, args.zeta)
     drives = () if args.prescribed else None
-    n_steps = int(round(duration / args.dt))
+    from .analysis.transient import MAX_STEPS, steps_for
+
+    n_steps = steps_for(duration, args.dt)  # rounded up: the run covers the duration
+    if n_steps > MAX_STEPS:
+        raise UsageError(f"--duration {duration:g} s at --dt {args.dt:g} s is {n_steps:,} "
+                         f"steps, more than the {MAX_STEPS:,} allowed; give a larger --dt")
     stored = max(1, math.ceil(n_steps / MAX_STORED_STEPS))
     kw = dict(dt=args.dt, drives=drives, damping=damping, points=(point,),
               n_modes=args.modes, fixed=fixed, every=stored)
@@ -999,7 +1054,9 @@ def _print_simulation(model, info: dict) -> None:
     settle = info["settling_time_s"]
     tol = f"{1e6 * info['tolerance_m']:g} µm"
     rows = [
-        ("overshoot after the command stops", um(info["overshoot_m"]), "µm"),
+        ("overshoot after the command stops",
+         "the command had not stopped" if info["overshoot_m"] is None
+         else um(info["overshoot_m"]), "" if info["overshoot_m"] is None else "µm"),
         (f"settling time to ± {tol}",
          "not within the run" if settle is None else f"{1e3 * settle:.4g}",
          "" if settle is None else "ms"),

@@ -19,7 +19,8 @@ class MoveSummary:
 
     ``final_m`` the point's settled deviation from its target (its static sag at the end
     pose), ``overshoot_m`` how far it went beyond that in the move's direction after the
-    command stopped (0 if it never did), ``settling_time_s`` how long after the command
+    command stopped (0 if it never did; None if the command had not stopped when the run
+    ended: ``command_stopped`` False), ``settling_time_s`` how long after the command
     stopped it took to stay within ``tolerance_m`` of the settled value (None if it did not
     within the run), ``max_tracking_error_m`` the largest dynamic deviation (beyond the
     quasi-static sag) over the run, ``decay_rate_per_s`` the rate sigma of the ring-down's
@@ -30,12 +31,14 @@ class MoveSummary:
     direction: tuple[float, float, float]
     end_of_command_s: float
     final_m: float
-    overshoot_m: float
+    overshoot_m: float | None
     settling_time_s: float | None
     tolerance_m: float
     max_tracking_error_m: float
     decay_rate_per_s: float | None
     ring_frequency_hz: float | None
+    #: whether the command stopped before the run ended (else nothing is "after" it)
+    command_stopped: bool = True
 
     def as_dict(self) -> dict:
         return {"point": self.point, "direction": list(self.direction),
@@ -44,7 +47,8 @@ class MoveSummary:
                 "tolerance_m": self.tolerance_m,
                 "max_tracking_error_m": self.max_tracking_error_m,
                 "decay_rate_per_s": self.decay_rate_per_s,
-                "ring_frequency_hz": self.ring_frequency_hz}
+                "ring_frequency_hz": self.ring_frequency_hz,
+                "command_stopped": self.command_stopped}
 
 
 def summarise(res: Transient, point: str | None = None, direction=None,
@@ -70,10 +74,15 @@ def summarise(res: Transient, point: str | None = None, direction=None,
     i_end = int(moving[-1] + 1) if moving.size else 0
     t_end = float(res.time[i_end])
     final = float(res.quasi_static[-1, j] @ d)
-    after = e[i_end:] - final
-    overshoot = max(0.0, float(after.max())) if after.size else 0.0
+    # the command stopped within the run only if it stood for at least one interval
+    # before the end; else the run ended during the move and nothing came after it
+    stopped = i_end < res.time.size - 1
+    after = e[i_end:] - final if stopped else e[:0]
+    overshoot = max(0.0, float(after.max())) if after.size else (0.0 if stopped else None)
     outside = np.flatnonzero(np.abs(after) > tolerance)
-    if not outside.size:
+    if not stopped:
+        settle = None
+    elif not outside.size:
         settle = 0.0
     elif outside[-1] + 1 < after.size:
         settle = float(res.time[i_end + outside[-1] + 1] - t_end)
@@ -90,4 +99,4 @@ def summarise(res: Transient, point: str | None = None, direction=None,
         decay = float(-slope)
         ring = float(1.0 / (2.0 * np.mean(np.diff(tp))))  # |x| peaks twice per period
     return MoveSummary(point or res.points[0], tuple(map(float, d)), t_end, final, overshoot,
-                       settle, tolerance, float(np.abs(dyn).max()), decay, ring)
+                       settle, tolerance, float(np.abs(dyn).max()), decay, ring, stopped)

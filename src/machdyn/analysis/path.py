@@ -19,6 +19,7 @@ A screw drive adds its motor's and screw's angles as coordinates
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -38,6 +39,15 @@ from .static import gravity_load, point_load
 #: Sample the reduced matrices where every moving axis has moved at most this fraction of
 #: its own move since the last sample.
 SAMPLE_FRACTION = 1.0 / 40
+#: At most this many samples of the reduced matrices along one path (a bound on the work:
+#: each is a full assembly at its pose).
+MAX_SAMPLES = 1000
+#: A basis candidate enters a body's block where its mass norm there is more than this
+#: share (squared) of its own over the whole structure (below: round-off of its solve).
+OWN_SHARE = 1e-16
+#: Directions of a block whose squared size, relative to the unit candidates that make
+#: them, is below this are their round-off (linearly dependent candidates), not directions.
+DEPENDENT = 1e-10
 
 
 @dataclass(frozen=True)
@@ -67,6 +77,10 @@ class Reduced:
     #: spring where the joint is, not a blend of two springs where it was)
     moving_B: np.ndarray | None = None
     moving_K: np.ndarray | None = None
+    #: one per moving joint (aligned with ``moving_B``): its rows in the basis at every
+    #: position it takes along the run (:class:`Track`), None where no moving axis moves
+    #: it (then its rows are the same at every sample)
+    tracks: tuple = ()
 
     def stiffness_between(self, k: int, w: float) -> np.ndarray:
         """The reduced stiffness at weight ``w`` between samples ``k`` and ``k + 1``."""
@@ -81,6 +95,199 @@ class Reduced:
 
     def stiffness_at(self, k: int) -> np.ndarray:
         return self.stiffness_between(k, 0.0)
+
+
+@dataclass(frozen=True)
+class Track:
+    """The rows ``B(x) Phi`` (6, r) of one joint element in the basis as a function of
+    one scalar ``x``: the value of the one axis that moves its two bodies apart
+    (``axis``), or the time where several do (``axis`` None). Piecewise cubic: on piece
+    ``p``, ``B = sum_m coef[p, m] u^m`` with ``u = (2 x - lo - hi) / (hi - lo)`` in
+    [-1, 1] between ``breaks[p]`` and ``breaks[p + 1]``. The pieces end where the DOF the
+    element couples to change (a carriage passing from one beam element to the next, a
+    rail node of a modal body), so along a linear axis each piece is the element's own
+    cubic shape functions and the rows are those at the true position to round-off; on a
+    rotary axis (and in time) they are a cubic fit over at most one sample interval."""
+
+    axis: str | None
+    breaks: np.ndarray
+    coef: np.ndarray
+
+    def at(self, x: np.ndarray) -> np.ndarray:
+        """(n, 6, r) the rows at the values ``x`` (n,) (beyond the ends: the end pieces
+        continued)."""
+        x = np.asarray(x, float)
+        p = np.clip(np.searchsorted(self.breaks, x, side="right") - 1, 0,
+                    self.breaks.size - 2)
+        lo, hi = self.breaks[p], self.breaks[p + 1]
+        u = (2.0 * x - lo - hi) / (hi - lo)
+        c = self.coef[p]  # (n, 4, 6, r)
+        return c[:, 0] + u[:, None, None] * (c[:, 1] + u[:, None, None] * (
+            c[:, 2] + u[:, None, None] * c[:, 3]))
+
+    def with_columns(self, n: int) -> Track:
+        """The same rows with zero columns appended up to ``n``."""
+        coef = np.zeros(self.coef.shape[:-1] + (n,))
+        coef[..., :self.coef.shape[-1]] = self.coef
+        return Track(self.axis, self.breaks, coef)
+
+
+#: Chebyshev points of a cubic's fit on [-1, 1] (inside: none lands on a piece's end)
+_CHEB = np.cos((2 * np.arange(4) + 1) * np.pi / 8)
+_VANDER_INV = np.linalg.inv(np.vander(_CHEB, 4, increasing=True))
+#: Bisection for the place where a joint's DOF change stops at this share of the piece.
+_BISECT_STEPS = 40
+#: At most this many such places between two samples (a bound on the work).
+_MAX_CUTS = 1000
+
+
+def _track(structure: Structure, el, pose_of, lo: float, hi: float, knots, phi: np.ndarray,
+           axis: str | None) -> Track:
+    """The :class:`Track` of joint element ``el`` over ``[lo, hi]`` of its parameter, the
+    pose at a value of it from ``pose_of``, pieces no longer than the gaps of ``knots``."""
+    from ..bodies import NODE_TOLERANCE, BeamPart
+    from ..placement import _home_attach, _operator, _Relative
+
+    def sides(x):
+        """The relative frame of the element's bodies at ``x`` and its two points."""
+        rel = _Relative(structure, pose_of(x))
+        frame = rel(el.body_a, el.body_b)[0]
+        pa = el.at_a if el.at_a is not None else frame.apply(el.at_b)
+        return rel, frame, ((el.body_a, pa, "a"), (el.body_b, el.at_b, "b"))
+
+    def beam_place(part, point) -> tuple[int, bool]:
+        """The element of a beam that ``point`` is in, and whether it is on a node (the
+        rule of ``BeamPart.attach``)."""
+        t = part.position(point, _NO_OFFSET, el.what) / part.element_length
+        k = round(t)
+        if abs(t - k) <= NODE_TOLERANCE * max(1.0, abs(t)):
+            return k, True
+        return part.element_of(t * part.element_length), False
+
+    def used(x) -> frozenset:
+        """The DOF the element couples to at ``x``: a beam side's element (or node), a
+        modal rail's two nodes, a rigid body's own."""
+        out = []
+        for body, point, side in sides(x)[2]:
+            part = structure.parts.get(body)
+            if part is None:
+                continue
+            if isinstance(part, BeamPart):
+                k, node = beam_place(part, point)
+                out.extend(range(part.start + 6 * k, part.start + 6 * k + 6) if node
+                           else part.element_dofs(k).tolist())
+                continue
+            dofs, g = _home_attach(structure, body, point, el.what, el.key + (side,), {})
+            out.extend(dofs[np.any(g != 0, axis=0)].tolist())
+        return frozenset(out)
+
+    def rows(x) -> np.ndarray:
+        """The element's rows in the basis at ``x``: a beam side through its element's
+        shape functions (the bubbles of a moving slot are not in the basis), and through
+        the bubbles of the element's fixed slots where it has any."""
+        rel, frame, pts = sides(x)
+        interior = {}
+        for body, point, _ in pts:
+            part = structure.parts.get(body)
+            if part is None or not part.slots:
+                continue
+            if isinstance(part, BeamPart):
+                e, node = beam_place(part, point)
+                if node or e not in part.fixed_blocks:
+                    continue
+            pos = part.slot_positions(lambda mover, body=body: rel(body, mover)[0])
+            interior[body] = part.interior_at(pos, structure.memo.blocks)[0]
+        ga = []
+        for body, point, side in pts:
+            part = structure.parts.get(body)
+            if isinstance(part, BeamPart) and body not in interior:
+                ga.append(part.attach(point, _NO_OFFSET, {}, el.what, None))
+            else:
+                ga.append(_home_attach(structure, body, point, el.what, el.key + (side,),
+                                       interior))
+        (da, g_a), (db, g_b) = ga
+        if frame.rotated:
+            g_b = np.vstack([frame.R @ g_b[:3], frame.R @ g_b[3:]])
+        dofs, b = _operator(da, g_a, db, g_b, el.frame, el.body_a == el.body_b)
+        return b @ phi[dofs]
+
+    def one(a: float, b: float, ka: frozenset, kb: frozenset) -> bool:
+        """Whether ``[a, b]`` couples to the DOF of one element throughout: its middle's
+        cover its ends' (an end on a node couples to that node's only)."""
+        return (ka | kb) <= used(0.5 * (a + b))
+
+    edges = [lo]
+    knots = np.unique(np.clip(np.asarray(knots, float), lo, hi))
+    for a, b in zip(np.concatenate([[lo], knots]), np.concatenate([knots, [hi]])):
+        if not b > a:
+            continue
+        kb = used(b)
+        for _ in range(_MAX_CUTS):
+            ka = used(a)
+            if one(a, b, ka, kb):
+                break
+            # the first place past ``a`` where the coupling leaves a's element: within
+            # (left, right], ``right`` already beyond it
+            left, right = a, b
+            for _ in range(_BISECT_STEPS):
+                mid = 0.5 * (left + right)
+                if one(a, mid, ka, used(mid)):
+                    left = mid
+                else:
+                    right = mid
+            if not a < right < b:
+                break
+            edges.append(right)
+            a = right
+        else:  # pragma: no cover - a coupling's DOF cannot change this often
+            raise MachdynError(f"{el.what}: its coupling changes elements more than "
+                               f"{_MAX_CUTS} times between two samples of the path")
+        edges.append(b)
+    breaks = np.unique(np.asarray(edges))
+    if breaks.size < 2:
+        breaks = np.array([lo, lo + 1.0]) if breaks.size == 1 else np.array([0.0, 1.0])
+    coef = np.empty((breaks.size - 1, 4, 6, phi.shape[1]))
+    for p, (a, b) in enumerate(zip(breaks[:-1], breaks[1:])):
+        vals = np.stack([rows(0.5 * (a + b) + 0.5 * (b - a) * u) for u in _CHEB])
+        coef[p] = np.einsum("mk,kij->mij", _VANDER_INV, vals)
+    return Track(axis, breaks, coef)
+
+
+_NO_OFFSET = np.zeros(3)
+_NO_OFFSET.flags.writeable = False
+
+
+def _moving_tracks(model: Model, structure: Structure, keys, profiles: dict, fixed: dict,
+                   t_end: float, times: np.ndarray, phi: np.ndarray) -> tuple:
+    """A :class:`Track` for each moving joint element named by ``keys`` (None where no
+    axis that moves in the run moves its bodies apart)."""
+    from ..placement import _elements
+
+    elements = {el.key: el for el in _elements(structure)}
+    grid = np.linspace(0.0, t_end, 4001)
+    values = {a: np.asarray(p.position(np.concatenate([grid, times])), float)
+              for a, p in profiles.items()}
+    moves = {a for a, v in values.items() if np.ptp(v) > 0}
+    home = _pose_at(model, profiles, 0.0, fixed)
+    out = []
+    for key in keys:
+        el = elements[key]
+        apart = (set(structure.chains.get(el.body_a, ())) ^ set(structure.chains.get(
+            el.body_b, ()))) & moves
+        if not apart:
+            out.append(None)
+            continue
+        if len(apart) == 1:
+            (axis,) = apart
+            v = values[axis]
+            knots = np.asarray(profiles[axis].position(times), float)
+            out.append(_track(structure, el, lambda x, axis=axis: home | {axis: float(x)},
+                              float(v.min()), float(v.max()), knots, phi, axis))
+        else:
+            out.append(_track(structure, el,
+                              lambda t: _pose_at(model, profiles, float(t), fixed),
+                              0.0, float(t_end), times, phi, None))
+    return tuple(out)
 
 
 def rigid_field(structure: Structure, frames: dict, model: Model, axis) -> np.ndarray:
@@ -110,7 +317,9 @@ def _profiles_times(profiles: dict, t_end: float, fraction: float) -> np.ndarray
     """Sample times: 0, t_end, and where any moving axis has moved ``fraction`` of the part
     of its move within the run since the last sample (found on a fine grid)."""
     times = {0.0, float(t_end)}
-    moving = [p for p in profiles.values() if p.stop != p.start]
+    # a move that comes back to where it started (waypoints) moves all the same
+    moving = [p for p in profiles.values() if p.stop != p.start or np.ptp(
+        np.asarray(p.position(np.linspace(p.t0, p.t1, 4001)), float)) > 0]
     if not moving:
         return np.array(sorted(times))
     t0 = min(p.t0 for p in moving)
@@ -261,6 +470,8 @@ def _basis(structure, systems, loads, n_modes: int, ref: System) -> np.ndarray:
                                  _dense(system.restrict(np.column_stack(fs))), assume_a="sym"))
     cand = np.column_stack(cols)
     mr = _dense(ref.reduced_mass)
+    # what each candidate carries: its own mass norm (squared) over all coordinates
+    carried = np.einsum("ij,ij->j", cand, mr @ cand)
     kept = np.arange(structure.n_dof) if ref.kept is None else np.asarray(ref.kept)
     blocks = []
     moving = set(moving_bubbles(structure).tolist())
@@ -270,12 +481,25 @@ def _basis(structure, systems, loads, n_modes: int, ref: System) -> np.ndarray:
         if not rows.size:
             continue
         c = cand[rows]
-        if type(part).__name__ == "RigidPart":
-            c = np.hstack([c, np.eye(rows.size)])
         m_b = mr[np.ix_(rows, rows)]
+        own = np.einsum("ij,ij->j", c, m_b @ c)
+        # a candidate enters a body's block if its motion there is more than round-off of
+        # what it carries as a whole, and then scaled to unit mass norm there: which
+        # directions are kept depends on their angles only, not on how large each
+        # candidate is (a light cart's static responses count as much as a heavy one's)
+        use = own > OWN_SHARE * np.where(carried > 0, carried, np.inf)
+        c = c[:, use] / np.sqrt(own[use])
+        if type(part).__name__ == "RigidPart":
+            eye = np.eye(rows.size)
+            d = np.einsum("ij,ij->j", eye, m_b @ eye)
+            c = np.hstack([c, eye[:, d > 0] / np.sqrt(d[d > 0])])
+        if not c.shape[1]:
+            continue
         gram = c.T @ m_b @ c
         lam, vec = np.linalg.eigh(0.5 * (gram + gram.T))
-        keep = lam > 1e-10 * max(lam.max(), 0.0) if lam.size else lam > 0
+        # unit columns: an eigenvalue is the squared size of a direction relative to the
+        # candidates that make it; below DEPENDENT it is their round-off, not a direction
+        keep = lam > DEPENDENT
         if not np.any(keep):
             continue
         b = np.zeros((mr.shape[0], int(keep.sum())))
@@ -318,7 +542,14 @@ def reduce_path(model: Model, profiles: dict, t_end: float, drives: tuple[Drive,
     if damping is not None:  # its reference modes once for every sample
         damping = resolve(structure, damping)
     fixed = dict(fixed or {})
+    if not (math.isfinite(fraction) and 0 < fraction <= 1):
+        raise MachdynError(f"the sampling fraction must lie in (0, 1], got {fraction!r}")
     times = _profiles_times(profiles, t_end, fraction)
+    if times.size > MAX_SAMPLES:
+        raise MachdynError(
+            f"the motion needs {times.size:,} samples of the reduced matrices (one where an "
+            f"axis has moved {fraction:g} of its travel), more than the {MAX_SAMPLES:,} "
+            "allowed: it reverses too often for one run (split it, or give fewer waypoints)")
     axes = [model.axis(a) for a in profiles]
     g_vec = np.asarray(model.gravity, float)
 
@@ -415,9 +646,18 @@ def reduce_path(model: Model, profiles: dict, t_end: float, drives: tuple[Drive,
             a = system.placement.points[p]
             out[i, j] = a.G[:3] @ phi[a.dofs]
             out_ref[i, j] = a.position
+    keys = tuple(conns[j].key for j in moving)
+    tracks = _moving_tracks(model, structure, keys, profiles, fixed, float(times[-1]),
+                            times, phi)
     red = Reduced(times, tuple(poses), phi, mm, kk, cc, gg, inert, drv, meas, out, out_ref,
-                  mov_b, mov_k)
-    return _with_screw_drives(model, red, drives, screw_drives, screw_k, screw_b, axes)
+                  mov_b, mov_k, tracks)
+    screw_tracks = []
+    for d in screw_drives:
+        jj = next((i for i, key in enumerate(keys) if key[1] == d.joint), None)
+        screw_tracks.append(None if jj is None or tracks[jj] is None
+                            else (tracks[jj], drive_sign(model, d)))
+    return _with_screw_drives(model, red, drives, screw_drives, screw_k, screw_b, axes,
+                              screw_tracks)
 
 
 def is_screw_drive(model: Model, drive: Drive) -> bool:
@@ -439,7 +679,8 @@ def screw_lead(model: Model, drive: Drive) -> float:
     return float(lead)
 
 
-def _with_screw_drives(model, red: Reduced, drives, screw_drives, screw_k, screw_b, axes):
+def _with_screw_drives(model, red: Reduced, drives, screw_drives, screw_k, screw_b, axes,
+                       screw_tracks=()):
     """The reduced model with two coordinates per screw drive appended: the screw's angle at
     its drive end and the motor's angle (deviations from the reference, rad). The nut
     couples to the screw through the screw's axial stiffness at the pose, ``k_a (b q - p
@@ -498,10 +739,21 @@ def _with_screw_drives(model, red: Reduced, drives, screw_drives, screw_k, screw
         if d.scale is None:
             meas[:, i_d, :] = 0.0
             meas[:, i_d, em] = p
+    tracks = [None if t is None else t.with_columns(n) for t in red.tracks]
+    for j, d in enumerate(screw_drives):
+        hit = screw_tracks[j] if j < len(screw_tracks) else None
+        if hit is None:
+            tracks.append(None)
+            continue
+        t, sign = hit
+        coef = np.zeros(t.coef.shape[:-1] + (n,))
+        coef[:, :, 0, :r] = sign * t.coef[:, :, 0, :]
+        coef[:, 0, 0, r + 2 * j] = -screw_lead(model, d) / (2 * np.pi)
+        tracks.append(Track(t.axis, t.breaks, coef))
     return dataclasses.replace(
         red, M=mm, K=kk, C=cc, g=gg, inertia=inert, drive=drv, measure=meas, out=out,
         moving_B=np.concatenate([mov_b, add_b], axis=1),
-        moving_K=np.concatenate([red.moving_K, add_k], axis=1))
+        moving_K=np.concatenate([red.moving_K, add_k], axis=1), tracks=tuple(tracks))
 
 
 def _free_count(system: System) -> int:

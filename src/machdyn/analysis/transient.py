@@ -59,6 +59,24 @@ from .path import (  # noqa: F401 - the reduced model's names, also reachable fr
     screw_lead,
 )
 
+#: At most this many steps in one run (a bound on the work).
+MAX_STEPS = 50_000_000
+#: A run stores at most this many values in its series (8 bytes each); the integration's
+#: own memory is bounded by its blocks (:data:`BLOCK`), whatever the number of steps.
+MAX_STORED_VALUES = 100_000_000
+#: Stored rows post-processed at once.
+STORE_CHUNK = 4096
+
+
+def steps_for(t_end: float, dt: float) -> int:
+    """The number of steps of ``dt`` that cover ``t_end``: ``t_end / dt`` when it is a
+    whole number (to round-off: within 1e-9 of a step), else rounded up, so that a run
+    never ends before the duration asked for."""
+    q = t_end / dt
+    n = round(q)
+    return max(1, int(n if abs(q - n) <= 1e-9 * max(1.0, q) else math.ceil(q)))
+
+
 #: HHT-alpha's alpha by default: a little numerical damping of the frequencies the step
 #: does not resolve (stiff joints of light moving bodies, whose matrices change as they
 #: move), second order and next to none on the resolved ones.
@@ -218,44 +236,99 @@ def _step_maps(m, k, c, drive, measure, g: _Gains, dt: float, alpha: float = 0.0
     return out
 
 
+#: Steps integrated per block: the loads, references and node matrices of a block are
+#: made for it alone, so that memory does not grow with the number of steps.
+BLOCK = 2048
+#: Node matrices (mass, damping, stiffness, step matrix) made at once where the pose moves.
+NODE_CHUNK = 256
+
+
+def _node_loads(red: Reduced, profiles: dict, axes, tt: np.ndarray, dt: float):
+    """(n, r) the external loads at the time nodes ``tt``: gravity and the inertia of the
+    axes' accelerations (see :func:`node_acceleration`), interpolated between samples."""
+    k, w = _weights(red.times, tt)
+    k1 = np.minimum(k + 1, red.times.size - 1)
+    f = (1 - w)[:, None] * red.g[k] + w[:, None] * red.g[k1]
+    for j, a in enumerate(axes):
+        inert = (1 - w)[:, None] * red.inertia[k, j] + w[:, None] * red.inertia[k1, j]
+        f -= inert * node_acceleration(profiles[a], tt, dt)[:, None]
+    return f
+
+
+def _fixed_stiffness(red: Reduced) -> np.ndarray:
+    """(k, r, r) the stiffness at each sample without the moving joints that follow a
+    :class:`Track` (those are added at their true place at each node)."""
+    out = red.K.copy()
+    for jj in range(red.moving_B.shape[1] if red.moving_B is not None else 0):
+        if jj < len(red.tracks) and red.tracks[jj] is not None:
+            continue
+        b, kj = red.moving_B[:, jj], red.moving_K[:, jj]
+        out += np.einsum("kir,kij,kjs->krs", b, kj, b)
+    return out
+
+
+def _tracked(red: Reduced) -> list[int]:
+    """The moving joints that follow a track and have any stiffness along the run."""
+    return [jj for jj, t in enumerate(red.tracks)
+            if t is not None and np.any(red.moving_K[:, jj])]
+
+
+def _track_values(red: Reduced, profiles: dict, tt: np.ndarray) -> dict:
+    """The tracks' parameters at the nodes ``tt``: each axis's position (and the time)."""
+    out = {None: tt}
+    for jj in _tracked(red):
+        a = red.tracks[jj].axis
+        if a is not None and a not in out:
+            out[a] = np.asarray(profiles[a].position(tt), float)
+    return out
+
+
+def _node_matrices(red: Reduced, kfix: np.ndarray, tt: np.ndarray, values: dict,
+                   sl: slice):
+    """Mass, damping and stiffness (n, r, r) and the drive and measurement rows (n, d, r)
+    at the nodes ``tt[sl]``: mass, damping, rows and the fixed stiffness linear between
+    samples, each tracked joint at its true place (``B(x)' K_j B(x)``, ``K_j`` linear)."""
+    t = tt[sl]
+    k, w = _weights(red.times, t)
+    k1 = np.minimum(k + 1, red.times.size - 1)
+    w3 = w[:, None, None]
+
+    def lin(arr):
+        return (1 - w3) * arr[k] + w3 * arr[k1]
+
+    m, c, kk = lin(red.M), lin(red.C), lin(kfix)
+    for jj in _tracked(red):
+        tr = red.tracks[jj]
+        b = tr.at(values[tr.axis][sl])                       # (n, 6, r)
+        kj = lin(red.moving_K[:, jj])                        # (n, 6, 6)
+        kk += np.matmul(np.swapaxes(b, 1, 2), np.matmul(kj, b))
+    return m, c, kk, lin(red.drive), lin(red.measure)
+
+
 def _integrate(red: Reduced, profiles: dict, axes, loops, masses, n_steps: int, dt: float,
                u, v, acc, keep, out_modal, out_force, progress, out_vel=None,
                alpha: float = 0.0):
-    """Newmark average acceleration over ``n_steps`` steps (see the module notes), the
-    drives' controllers updated on the state at the start of each step. With the matrices
-    of one sample a step is one linear map of the state ``[u, v, z, F]`` plus the loads;
-    the maps are computed once per sample and interpolated linearly between samples (at
-    each step's middle), so a step is one or two matrix-vector products (and a saturated
-    drive's step is redone with its force at the limit)."""
+    """HHT-alpha over ``n_steps`` steps (see the module notes), the drives' controllers
+    updated on the state at the start of each step, block by block (:data:`BLOCK`).
+    Where the pose stands over a sample interval a step is one linear map of the state
+    ``[u, v, a, z, F]`` plus the loads (a saturated drive's step redone with its force at
+    the limit); where it moves, each step is solved with the matrices of its own nodes
+    (:func:`_moving_steps`)."""
     times = red.times
     r = red.M.shape[1]
     nd = len(loops)
-    t = np.arange(0, n_steps + 1) * dt
-    k, w = _weights(times, t)
-    k1 = np.minimum(k + 1, times.size - 1)
-    f_ext = (1 - w)[:, None] * red.g[k] + w[:, None] * red.g[k1]
-    for j, a in enumerate(axes):
-        inert = (1 - w)[:, None] * red.inertia[k, j] + w[:, None] * red.inertia[k1, j]
-        f_ext -= inert * node_acceleration(profiles[a], t, dt)[:, None]
-    refs = np.zeros((n_steps, 2 * nd))
-    for j, lp in enumerate(loops):
-        prof = profiles[lp.drive.axis]
-        refs[:, j] = np.asarray(prof.velocity(t[:-1]), float)
-        refs[:, nd + j] = np.asarray(prof.acceleration(t[1:]), float)
     gains = _Gains.of(loops, masses, dt)
-    mid, wmid = _weights(times, t[1:] - 0.5 * dt)  # each step's interval and weight
+    kfix = _fixed_stiffness(red)
     x = np.concatenate([u, v, acc, [lp.state.z for lp in loops],
                         [lp.state.force for lp in loops]])
     su, sf = slice(0, 3 * r), slice(3 * r + nd, 3 * r + 2 * nd)
     maps: dict[int, tuple] = {}
-    polys: dict[int, dict] = {}
 
     def sample_map(i: int):
         """The step's maps with the matrices of sample ``i``: ``(full, maps)``."""
         if i not in maps:
             mp = _step_maps(red.M[i], red.stiffness_at(i), red.C[i], red.drive[i],
-                            red.measure[i],
-                            gains, dt, alpha)
+                            red.measure[i], gains, dt, alpha)
             full = np.zeros((x.size, x.size))
             full[su, su] = mp["A"]
             full[su, sf] = mp["BF"]
@@ -268,198 +341,115 @@ def _integrate(red: Reduced, profiles: dict, axes, loops, masses, n_steps: int, 
             maps[i] = (full, mp)
         return maps[i]
 
-    def step_loads(mp, lo: int, hi: int) -> np.ndarray:
-        loads = np.zeros((hi - lo, x.size))
-        loads[:, su] = f_ext[lo:hi] @ mp["B0"].T + f_ext[lo + 1:hi + 1] @ mp["B1"].T
+    def step_loads(mp, f_ext, refs) -> np.ndarray:
+        loads = np.zeros((refs.shape[0], x.size))
+        loads[:, su] = f_ext[:-1] @ mp["B0"].T + f_ext[1:] @ mp["B1"].T
         if nd:
-            cref = refs[lo:hi] @ mp["Q"].T
+            cref = refs @ mp["Q"].T
             loads[:, 3 * r:] = cref
             loads[:, su] += cref[:, nd:] @ mp["G"].T
         return loads
 
+    def store(i: int, state) -> None:
+        nonlocal j_out
+        if j_out < keep.size and keep[j_out] == i:
+            out_modal[j_out] = state[:r]
+            if out_vel is not None:
+                out_vel[j_out] = state[r:2 * r]
+            out_force[j_out] = state[sf]
+            j_out += 1
+
     j_out = 1
     n = 0
     while n < n_steps:
-        ki = int(mid[n])
-        stop = n + 1
-        while stop < n_steps and mid[stop] == ki:
-            stop += 1
+        hi = min(n + BLOCK, n_steps)
+        tt = np.arange(n, hi + 1) * dt
+        mid = _weights(times, tt[1:] - 0.5 * dt)[0]  # each step's sample interval
+        ki = int(mid[0])
+        stop = n + int(np.argmax(mid != ki)) if np.any(mid != ki) else hi
+        tt = tt[:stop - n + 1]
+        f_ext = _node_loads(red, profiles, axes, tt, dt)
+        refs = np.zeros((stop - n, 2 * nd))
+        for j, lp in enumerate(loops):
+            prof = profiles[lp.drive.axis]
+            refs[:, j] = np.asarray(prof.velocity(tt[:-1]), float)
+            refs[:, nd + j] = np.asarray(prof.acceleration(tt[1:]), float)
         kj = min(ki + 1, times.size - 1)
-        frozen = kj == ki or all(np.array_equal(arr[ki], arr[kj]) for arr in (
-            red.M, red.K, red.C, red.drive, red.measure, red.moving_B, red.moving_K))
+        values = _track_values(red, profiles, tt)
+        frozen = (kj == ki or all(np.array_equal(arr[ki], arr[kj]) for arr in (
+            red.M, red.K, red.C, red.drive, red.measure, red.moving_B, red.moving_K))) and all(
+            np.all(val == val[0]) for a, val in values.items() if a is not None) and (
+            not any(red.tracks[jj].axis is None for jj in _tracked(red)))
         if frozen:
             full_a, mp_a = sample_map(ki)
-            la_ = step_loads(mp_a, n, stop)
-        if not frozen and not nd:
-            # no controller: the whole interval at once, the step matrices batched
-            x = _moving_interval(red, x, n, stop, k, w, f_ext, dt, alpha, r, polys,
-                                 keep, j_out, out_modal, out_vel)
-            while j_out < keep.size and keep[j_out] <= stop:
-                j_out += 1
-            if progress and stop // 1000 > n // 1000:
-                progress(stop, n_steps)
-            n = stop
-            continue
-        for i in range(n, stop):
-            if frozen:
+            la_ = step_loads(mp_a, f_ext, refs)
+            for i in range(n, stop):
                 x_new = full_a @ x + la_[i - n]
                 if nd and np.any(np.abs(x_new[sf]) > gains.limit):
-                    x_new = _saturated(x, x_new, mp_a, f_ext[i], f_ext[i + 1], gains, r, nd)
-            else:
-                x_new = _direct_step(red, x, i, k, w, f_ext, refs, gains, dt, alpha, r, nd,
-                                     polys)
-            x = x_new
-            if j_out < keep.size and keep[j_out] == i + 1:
-                out_modal[j_out] = x[:r]
-                if out_vel is not None:
-                    out_vel[j_out] = x[r:2 * r]
-                out_force[j_out] = x[sf]
-                j_out += 1
-            if progress and (i + 1) % 1000 == 0:
-                progress(i + 1, n_steps)
+                    x_new = _saturated(x, x_new, mp_a, f_ext[i - n], f_ext[i - n + 1], gains,
+                                       r, nd)
+                x = x_new
+                store(i + 1, x)
+        else:
+            x = _moving_steps(red, kfix, x, n, tt, values, f_ext, refs, gains, dt, alpha,
+                              r, nd, store)
+        if progress and stop // 1000 > n // 1000:
+            progress(stop, n_steps)
         n = stop
     for j, lp in enumerate(loops):
         lp.state = DriveState(float(x[3 * r + j]), float(x[3 * r + nd + j]))
     return x[:r], x[r:2 * r]
 
 
-def _interval(red: Reduced, k: int) -> dict:
-    """The matrices over sample interval ``k`` as polynomials in its weight ``w``: mass,
-    damping, drive and measurement rows linear, the stiffness cubic (the rest linear plus
-    each moving joint ``B(w)' K_j(w) B(w)`` with ``B`` and ``K_j`` linear in ``w``)."""
-    k1 = min(k + 1, red.times.size - 1)
-    out = {}
-    for name, arr in (("M", red.M), ("C", red.C), ("D", red.drive), ("R", red.measure)):
-        out[name] = (arr[k], arr[k1] - arr[k])
-    kr0, kr1 = red.K[k], red.K[k1] - red.K[k]
-    ba, db = red.moving_B[k], red.moving_B[k1] - red.moving_B[k]
-    ka, dk = red.moving_K[k], red.moving_K[k1] - red.moving_K[k]
+def _moving_steps(red: Reduced, kfix, x, n: int, tt, values, f_ext, refs, g: _Gains,
+                  dt: float, alpha: float, r: int, nd: int, store):
+    """Steps from node ``n`` over the nodes ``tt`` where the pose changes: HHT-alpha with
+    the matrices of each node (:func:`_node_matrices`),
 
-    def q(x, kk, y):
-        ky = np.matmul(kk, y)  # (j, 6, r)
-        return x.reshape(-1, x.shape[-1]).T @ ky.reshape(-1, ky.shape[-1])
+    ``M1 a' + (1 + alpha)(C1 v' + K1 u') - alpha (C0 v + K0 u) = (1 + alpha) f1 - alpha f0``
 
-    if ba.shape[0]:
-        p0 = q(ba, ka, ba)
-        p1 = q(db, ka, ba) + q(ba, ka, db) + q(ba, dk, ba)
-        p2 = q(db, ka, db) + q(db, dk, ba) + q(ba, dk, db)
-        p3 = q(db, dk, db)
-    else:
-        p0 = p1 = p2 = p3 = np.zeros_like(kr0)
-    out["K"] = (kr0 + p0, kr1 + p1, p2, p3)
-    return out
-
-
-def _moving_interval(red: Reduced, x, n: int, stop: int, k, w, f_ext, dt: float,
-                     alpha: float, r: int, cache: dict, keep, j_out: int, out_modal, out_vel):
-    """Steps ``n .. stop - 1`` where the pose changes and no controller acts: the same
-    HHT-alpha step as :func:`_direct_step`, with the step matrices of every node evaluated
-    and inverted at once (batched), so that a step is a few matrix-vector products."""
+    (``0``: the step's first node, ``1``: its last; the alpha-weighted old force with the
+    old node's matrices, so the scheme stays second order where they change), and the
+    drives' controllers on the state at the step's start as in :func:`_step_maps`."""
     beta, gamma = (1 - alpha) ** 2 / 4, 0.5 - alpha
     ca, cb = (1 + alpha) * gamma * dt, (1 + alpha) * beta * dt**2
-    eye, zero = np.eye(r), np.zeros((r, r))
-    # yz = [u + (1+a) dt v + (1+a)(1/2-b) dt^2 a;  v + (1+a)(1-g) dt a]
-    y_of = np.block([[eye, (1 + alpha) * dt * eye, (1 + alpha) * (0.5 - beta) * dt**2 * eye],
-                     [zero, eye, (1 + alpha) * (1 - gamma) * dt * eye]])
-    lx = np.block([[eye, dt * eye, (0.5 - beta) * dt**2 * eye],
-                   [zero, eye, (1 - gamma) * dt * eye], [zero, zero, zero]])
-    la_ = np.vstack([beta * dt**2 * eye, gamma * dt * eye, eye])
-    xs = x[:3 * r].copy()
-    chunk = 1024
-    for lo in range(n, stop, chunk):
-        hi = min(lo + chunk, stop)
-        nodes = np.arange(lo + 1, hi + 1)
-        s_all = np.empty((hi - lo, r, r), order="C")
-        kc = np.empty((hi - lo, r, 2 * r))
-        for kn in np.unique(k[nodes]):
-            sel = np.flatnonzero(k[nodes] == kn)
-            p = cache.get(int(kn))
-            if p is None:
-                p = cache[int(kn)] = _interval(red, int(kn))
-            _poly_stacks(p, ca, cb)
-            wn = w[nodes[sel]]
-            wp = np.column_stack([np.ones_like(wn), wn, wn**2, wn**3])
-            s_all[sel] = (wp @ p["S"]).reshape(-1, r, r)
-            kc[sel] = (wp @ p["KC"]).reshape(-1, r, 2 * r)
-        f1 = (1 + alpha) * f_ext[lo + 1:hi + 1] - alpha * f_ext[lo:hi]
-        # LAPACK's column-major view of each (symmetric-free) step matrix: its transpose
-        s_t = np.ascontiguousarray(np.swapaxes(s_all, 1, 2))
-        gesv = lapack.dgesv
+    steps = tt.size - 1
+    gesv = lapack.dgesv
+    for lo in range(0, steps, NODE_CHUNK):
+        hi = min(lo + NODE_CHUNK, steps)
+        m, c, kk, dr, ms = _node_matrices(red, kfix, tt, values, slice(lo, hi + 1))
+        s_all = m + ca * c + cb * kk
         for j in range(hi - lo):
-            a_new = gesv(s_t[j].T, f1[j] - kc[j] @ (y_of @ xs), overwrite_a=True)[2]
-            xs = lx @ xs + la_ @ a_new
-            i = lo + j
-            if j_out < keep.size and keep[j_out] == i + 1:
-                out_modal[j_out] = xs[:r]
-                if out_vel is not None:
-                    out_vel[j_out] = xs[r:2 * r]
-                j_out += 1
-    out = x.copy()
-    out[:3 * r] = xs
-    return out
-
-
-def _poly_stacks(p: dict, ca: float, cb: float) -> None:
-    """``S(w)`` and ``[K(w) C(w)]`` of an interval as stacked cubic coefficients (once)."""
-    if "S" in p:
-        return
-    m, c, kk = p["M"], p["C"], p["K"]
-    zero = np.zeros_like(m[0])
-    p["S"] = np.stack([m[0] + ca * c[0] + cb * kk[0], m[1] + ca * c[1] + cb * kk[1],
-                       cb * kk[2], cb * kk[3]]).reshape(4, -1)
-    p["KC"] = np.stack([np.hstack([kk[0], c[0]]), np.hstack([kk[1], c[1]]),
-                        np.hstack([kk[2], zero]), np.hstack([kk[3], zero])]).reshape(4, -1)
-
-
-def _direct_step(red: Reduced, x, i: int, k, w, f_ext, refs, g: _Gains, dt: float,
-                 alpha: float, r: int, nd: int, cache: dict):
-    """One step from node ``i`` where the pose changes: the same HHT-alpha step and
-    controller as the maps of :func:`_step_maps`, with the matrices of node ``i + 1`` (the
-    rest of the stiffness interpolated and each moving joint at its interpolated coupling:
-    :func:`_interval`) solved directly."""
-    beta, gamma = (1 - alpha) ** 2 / 4, 0.5 - alpha
-    ca, cb = (1 + alpha) * gamma * dt, (1 + alpha) * beta * dt**2
-    u, v, a = x[:r], x[r:2 * r], x[2 * r:3 * r]
-    k1, w1 = int(k[i + 1]), float(w[i + 1])
-    p = cache.get(k1)
-    if p is None:
-        p = cache[k1] = _interval(red, k1)
-    _poly_stacks(p, ca, cb)  # S(w) and [K(w) C(w)]: one contraction each per step
-    wp = np.array([1.0, w1, w1 * w1, w1 * w1 * w1])
-    s_mat = (wp @ p["S"]).reshape(r, r)
-    kc = (wp @ p["KC"]).reshape(r, 2 * r)
-    f0, f1 = f_ext[i], f_ext[i + 1]
-    if nd:
-        z, force = x[3 * r:3 * r + nd], x[3 * r + nd:]
-        k0, w0 = int(k[i]), float(w[i])
-        p0 = cache.get(k0)
-        if p0 is None:
-            p0 = cache[k0] = _interval(red, k0)
-        mrow = p0["R"][0] + w0 * p0["R"][1]
-        d0 = p0["D"][0] + w0 * p0["D"][1]
-        d1 = p["D"][0] + w1 * p["D"][1]
-        ev = -g.kv * (mrow @ u) - mrow @ v + (g.ffv - 1.0) * refs[i, :nd]
-        z_new = np.where(g.wi > 0, z + dt * ev, 0.0)
-        fc = g.kp * (ev + g.wi * z_new) + g.ffa * refs[i, nd:]
-        f_new = force + g.alpha * (fc - force)
-        over = np.abs(f_new) > g.limit
-        if np.any(over):
-            f_new = np.where(over, np.sign(f_new) * g.limit, f_new)
-            z_new = np.where(over, z, z_new)
-        f0 = f0 + d0.T @ force
-        f1 = f1 + d1.T @ f_new
-    yz = np.concatenate([u + (1 + alpha) * dt * v + (1 + alpha) * (0.5 - beta) * dt**2 * a,
-                         v + (1 + alpha) * (1 - gamma) * dt * a])
-    rhs = (1 + alpha) * f1 - alpha * f0 - kc @ yz
-    a_new = lapack.dgesv(s_mat, rhs)[2]
-    out = np.empty_like(x)
-    out[:r] = u + dt * v + (0.5 - beta) * dt**2 * a + beta * dt**2 * a_new
-    out[r:2 * r] = v + (1 - gamma) * dt * a + gamma * dt * a_new
-    out[2 * r:3 * r] = a_new
-    if nd:
-        out[3 * r:3 * r + nd] = z_new
-        out[3 * r + nd:] = f_new
-    return out
+            u, v, a = x[:r], x[r:2 * r], x[2 * r:3 * r]
+            f0, f1 = f_ext[lo + j], f_ext[lo + j + 1]
+            if nd:
+                z, force = x[3 * r:3 * r + nd], x[3 * r + nd:]
+                ref = refs[lo + j]
+                ev = -g.kv * (ms[j] @ u) - ms[j] @ v + (g.ffv - 1.0) * ref[:nd]
+                z_new = np.where(g.wi > 0, z + dt * ev, 0.0)
+                fc = g.kp * (ev + g.wi * z_new) + g.ffa * ref[nd:]
+                f_new = force + g.alpha * (fc - force)
+                over = np.abs(f_new) > g.limit
+                if np.any(over):
+                    f_new = np.where(over, np.sign(f_new) * g.limit, f_new)
+                    z_new = np.where(over, z, z_new)
+                f0 = f0 + dr[j].T @ force
+                f1 = f1 + dr[j + 1].T @ f_new
+            ut = u + dt * v + (0.5 - beta) * dt**2 * a
+            vt = v + (1 - gamma) * dt * a
+            rhs = ((1 + alpha) * (f1 - kk[j + 1] @ ut - c[j + 1] @ vt)
+                   - alpha * (f0 - kk[j] @ u - c[j] @ v))
+            a_new = gesv(s_all[j + 1], rhs)[2]
+            out = np.empty_like(x)
+            out[:r] = ut + beta * dt**2 * a_new
+            out[r:2 * r] = vt + gamma * dt * a_new
+            out[2 * r:3 * r] = a_new
+            if nd:
+                out[3 * r:3 * r + nd] = z_new
+                out[3 * r + nd:] = f_new
+            x = out
+            store(n + lo + j + 1, x)
+    return x
 
 
 def _saturated(x, x_new, mp: dict, f0, f1, gains: _Gains, r: int, nd: int):
@@ -516,15 +506,34 @@ def _simulate(model: Model, profiles: dict, t_end: float, dt: float = 1e-4,
     if not (dt > 0 and t_end > 0 and math.isfinite(dt) and math.isfinite(t_end)):
         raise MachdynError(f"the time step ({dt!r} s) and the duration ({t_end!r} s) must be "
                            "finite and > 0")
-    n_steps = int(round(t_end / dt))
-    if n_steps < 1 or n_steps > 50_000_000:
-        raise MachdynError(f"{n_steps} steps of {dt:g} s: between 1 and 50,000,000 are allowed")
+    n_steps = steps_for(t_end, dt)
+    if n_steps > MAX_STEPS:
+        raise MachdynError(f"{n_steps:,} steps of {dt:g} s: at most {MAX_STEPS:,} are allowed; "
+                           "give a larger time step or a shorter run")
+    t_run = n_steps * dt  # the run covers the whole duration: it never ends before it
     points = tuple(p.name for p in model.points) if points is None else tuple(points)
     for d in drives:
         if d.axis not in profiles:
             raise MachdynError(f"drive of axis {d.axis!r}: the axis has no motion profile")
-    red = reduced or reduce_path(model, profiles, t_end, drives, damping, points, n_modes,
+    every = max(int(every), 1)
+    rows = n_steps // every + 2
+    per_row = len(profiles) + len(drives) + 1 + 4 * 3 * len(points)
+    if rows * per_row > MAX_STORED_VALUES:
+        raise MachdynError(
+            f"{n_steps:,} steps kept every {every} would store {rows:,} rows of {per_row} "
+            f"values and more, over the limit of {MAX_STORED_VALUES:,} values "
+            f"({8 * MAX_STORED_VALUES / 2**30:.1f} GiB): keep every "
+            f"{math.ceil(n_steps / (MAX_STORED_VALUES / per_row)):,}-th step or more "
+            "(every=...), or give a larger time step")
+    red = reduced or reduce_path(model, profiles, t_run, drives, damping, points, n_modes,
                                  fixed=fixed, fraction=fraction, loads=loads)
+    r_all = red.M.shape[1]
+    if rows * (per_row + 2 * r_all) > MAX_STORED_VALUES:
+        raise MachdynError(
+            f"{n_steps:,} steps kept every {every} would store {rows:,} rows of "
+            f"{2 * r_all} basis coordinates and velocities and more, over the limit of "
+            f"{MAX_STORED_VALUES:,} values ({8 * MAX_STORED_VALUES / 2**30:.1f} GiB): keep "
+            "every n-th step with a larger n (every=...), or give a larger time step")
     axes = tuple(profiles)
     names = list(axes)
     loops = [_Loop(d, names.index(d.axis)) for d in drives]
@@ -567,8 +576,12 @@ def _simulate(model: Model, profiles: dict, t_end: float, dt: float = 1e-4,
     times = red.times
     kk, ww = _weights(times, t_out)
     k1 = np.minimum(kk + 1, times.size - 1)
-    lin = (1 - ww)[:, None, None, None] * red.out[kk] + ww[:, None, None, None] * red.out[k1]
-    motion = np.einsum("npcr,nr->npc", lin, out_modal)
+    motion = np.empty((t_out.size, len(points), 3))
+    for lo in range(0, t_out.size, STORE_CHUNK):  # (n, p, 3, r) a chunk at a time
+        sl = slice(lo, lo + STORE_CHUNK)
+        w4 = ww[sl, None, None, None]
+        lin = (1 - w4) * red.out[kk[sl]] + w4 * red.out[k1[sl]]
+        motion[sl] = np.einsum("npcr,nr->npc", lin, out_modal[sl])
     ref = _reference_points(model, profiles, fixed, points, t_out)
     # the quasi-static sag at the samples (the static solution of each), interpolated
     qs = np.zeros((times.size, len(points), 3))

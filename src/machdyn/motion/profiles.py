@@ -31,6 +31,7 @@ Automatic Machines and Robots*, Springer 2008, sections 3.2.2 (trapezoidal veloc
 from __future__ import annotations
 
 import csv
+import io
 import math
 from dataclasses import dataclass
 from enum import Enum
@@ -721,10 +722,17 @@ def synchronise(moves: dict[str, tuple[float, float]], t0: float,
 _UNITS = {"m": (1.0, "metres"), "rad": (1.0, "radians"), "deg": (math.pi / 180.0, "degrees")}
 
 
+#: A waypoint file holds at most this many bytes and rows (bounds on memory and work).
+MAX_WAYPOINT_BYTES = 10_000_000
+MAX_WAYPOINTS = 100_000
+
+
 def read_waypoints(path: str | Path) -> dict[str, Waypoints]:
     """Timed waypoints of several axes from a CSV file.
 
-    The header row names the columns: first ``t_s`` (time in s), then one column per axis
+    The file must be a regular file of at most :data:`MAX_WAYPOINT_BYTES` bytes and
+    :data:`MAX_WAYPOINTS` rows. The header row names the columns: first ``t_s`` (time in
+    s), then one column per axis
     named ``<axis>_m`` (metres), ``<axis>_rad`` (radians) or ``<axis>_deg`` (degrees,
     converted to radians). Each further row is one waypoint: a time and one position per
     axis; blank lines are skipped. The times must increase strictly, at least 2 rows.
@@ -733,12 +741,22 @@ def read_waypoints(path: str | Path) -> dict[str, Waypoints]:
     Raises ValueError naming the file, the line, the column and what would be right, e.g.
     ``moves.csv:4: column X_m: 'abc' is not a number``.
     """
+    from ..io.inputs import InputFileError, read_text
+
     where = str(path)
     try:
-        with open(path, newline="", encoding="utf-8-sig") as f:
-            rows = [(n, row) for n, row in _numbered(csv.reader(f))]
-    except OSError as e:
-        raise ValueError(f"{where}: cannot read the waypoint file ({e.strerror})") from None
+        # a regular file only (a FIFO or device never ends), checked before it is opened
+        # and on the open descriptor, within the size limit, UTF-8
+        text = read_text(path, "the waypoint file", MAX_WAYPOINT_BYTES)
+    except InputFileError as e:
+        raise ValueError(str(e)) from None
+    try:
+        rows = []
+        for n, row in _numbered(csv.reader(io.StringIO(text, newline=""))):
+            if len(rows) > MAX_WAYPOINTS:
+                raise ValueError(f"{where}:{n}: more than {MAX_WAYPOINTS:,} waypoints; a "
+                                 "waypoint file may have at most that many rows")
+            rows.append((n, row))
     except csv.Error as e:
         raise ValueError(f"{where}: not a CSV file ({e})") from None
     if not rows:

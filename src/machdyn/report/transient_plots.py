@@ -68,7 +68,7 @@ def tracking_figure(res, summary, rows=None):
         zoom.axhline(final, color=c[2], lw=0.8)
         zoom.plot(ta, e, color=c[0], lw=1.0, label="actual - command")
         k = int(np.argmax(e))
-        if summary.overshoot_m > 0:
+        if summary.overshoot_m:  # None: the command had not stopped within the run
             zoom.plot([ta[k]], [e[k]], "v", color=c[1], ms=7,
                       label=f"overshoot {_um(summary.overshoot_m)} µm")
         settle = ("not settled within the run" if summary.settling_time_s is None
