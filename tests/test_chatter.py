@@ -71,6 +71,16 @@ QUOTED = {
     "slot_limit_7500_mm": "0.3205",
     "sim_slot_7500": ("0.972", "1.054"),
     "sdm_slot_7500": ("0.969", "1.050"),
+    "zoa_over_flip_pct": "32",
+    "zoa_at_flip_ratio": "3.5",
+    "tenth_flip_mm": "0.758",
+    "tenth_flip_rpm": "18100",
+    "band_slot_18700": ("3.028", "1.359"),
+    "band_up_8400": ("3.637", "2.591"),
+    "tint_conv_mm": ("1.278", "2.367"),
+    "tint_growth": ("0.992", "1.003", "1.008", "0.939", "0.940", "1.020", "1.034", "0.966"),
+    "err40_pct": ("16.1", "16.9", "9.9"),
+    "est40_pct": ("16.6", "16.8", "9.2"),
 }
 
 
@@ -204,7 +214,8 @@ def test_sdm_converges_at_second_order_in_a_slot(dyn, slot):
     """a/D = 1: the boundary's differences between m = 40, 80, 160 shrink by 2^p, p ~ 2,
     for both the zeroth-order (2004) and the first-order (2008) SDM."""
     rpm = np.array([7500.0, 10000.0, 16000.0, 21000.0])
-    a = np.array([sdm_lobes(dyn, slot, rpm, steps_per_period=m, rtol=1e-6).depth_m
+    a = np.array([sdm_lobes(dyn, slot, rpm, steps_per_period=m, rtol=1e-6,
+                            error_estimate=False).depth_m
                   for m in (40, 80, 160)])
     p = np.log2(np.abs(a[0] - a[1]) / np.abs(a[1] - a[2]))
     assert np.all((p > 1.9) & (p < 2.2))
@@ -217,7 +228,7 @@ def test_sdm_converges_at_second_order_in_a_slot(dyn, slot):
     assert fmt(limit[0] * 1e3, QUOTED["slot_limit_7500_mm"]) == QUOTED["slot_limit_7500_mm"]
     assert 0.06 < a[0, 0] / limit[0] - 1 < 0.08 and 0.01 < a[1, 0] / limit[0] - 1 < 0.02
     b = np.array([sdm_lobes(dyn, slot, rpm[:2], steps_per_period=m, order=SDMOrder.FIRST,
-                            rtol=1e-6).depth_m for m in (40, 80, 160)])
+                            rtol=1e-6, error_estimate=False).depth_m for m in (40, 80, 160)])
     pb = np.log2(np.abs(b[0] - b[1]) / np.abs(b[1] - b[2]))
     assert np.all((pb > 1.9) & (pb < 2.2))
     np.testing.assert_allclose(b[2], a[2, :2], rtol=3e-3)  # the two orders agree
@@ -226,7 +237,8 @@ def test_sdm_converges_at_second_order_in_a_slot(dyn, slot):
 def test_sdm_converges_monotonically_at_low_immersion(dyn, low):
     """a/D = 0.05: |a_40 - a_80| < 3 % of a_80 and shrinking from m = 20 to 80."""
     rpm = np.array([7500.0, 10000.0, 18000.0, 22000.0])
-    a = np.array([sdm_lobes(dyn, low, rpm, steps_per_period=m, rtol=1e-6).depth_m
+    a = np.array([sdm_lobes(dyn, low, rpm, steps_per_period=m, rtol=1e-6,
+                            error_estimate=False).depth_m
                   for m in (20, 40, 80)])
     for row, key in zip(a, ("low_sdm20", "low_sdm40", "low_sdm80")):
         assert [fmt(x * 1e3, q) for x, q in zip(row, QUOTED[key])] == list(QUOTED[key])
@@ -239,7 +251,7 @@ def test_zoa_agrees_with_sdm_at_the_slot_lobes_minimum(dyn, slot):
     """a/D = 1, the lobe near 16,000 rpm: the SDM (m = 80) minimum is 6.9 % above the
     ZOA's, at speeds 0.8 % apart; the chatter frequencies agree to 0.2 Hz."""
     rpm = np.arange(15700.0, 16101.0, 20.0)
-    s = sdm_lobes(dyn, slot, rpm, steps_per_period=80, rtol=1e-6)
+    s = sdm_lobes(dyn, slot, rpm, steps_per_period=80, rtol=1e-6, error_estimate=False)
     z = zoa_lobes(dyn, slot, rpm)
     i, j = np.argmin(s.depth_m), np.argmin(z.depth_m)
     assert fmt(s.depth_m[i] * 1e3, QUOTED["slot_min_sdm80_mm"]) == QUOTED["slot_min_sdm80_mm"]
@@ -327,6 +339,206 @@ def test_stable_everywhere_below_the_boundary(dyn, low):
     for r, a in zip(rpm, s.depth_m):
         assert np.all(sdm_spectral_radius(dyn, low, [r], a * frac,
                                           steps_per_period=30) < 1)
+
+
+# ------------------------------------------------------------------ narrow unstable bands
+
+def old_scan(dynamics, mill, rpm, m=40):
+    """The depth search sdm_lobes used before (issue 19): 16 geometric depths from a
+    quarter of the zero-order floor to 50 times it, the first unstable one bisected against
+    the one below to 1e-4."""
+    floor = zoa_lobes(dynamics, mill, [rpm]).floor_m
+    grid = np.geomspace(floor / 4, 50 * floor, 16)
+    rho = sdm_spectral_radius(dynamics, mill, [rpm], grid, steps_per_period=m)[0]
+    j = int(np.argmax(rho >= 1))
+    lo, hi = (grid[j - 1] if j else 0.0), grid[j]
+    while (hi - lo) / hi > 1e-4:
+        mid = (lo + hi) / 2
+        if sdm_spectral_radius(dynamics, mill, [rpm], [mid], steps_per_period=m)[0, 0] >= 1:
+            hi = mid
+        else:
+            lo = mid
+    return hi
+
+
+def integrated_growth(immersion, down, rpm, depth, periods=160, steps=128):
+    """Growth per tooth period of the benchmark's vibration by direct time integration,
+    written here from Insperger & Stepan (2004), independent of machdyn:
+    ``x'' + 2 zeta w x' + w^2 x = -(a h(t) / m) (x(t) - x(t - tau))``, ``h(t) = sum_j
+    g(phi_j) sin phi_j (Kt cos phi_j + Kn sin phi_j)``; classical RK4 at ``tau / steps``,
+    the delayed displacement at the half steps by the cubic through the four nearest stored
+    ones (x = 0 before the start, x(0) = 1 um); the growth is the per-period peak's,
+    fitted log-linearly over the second half of the run. Runs (immersion, down, rpm,
+    depth) broadcast."""
+    immersion, down, rpm, depth = np.broadcast_arrays(
+        *(np.atleast_1d(np.asarray(v, float)) for v in (immersion, down, rpm, depth)))
+    w = 2 * np.pi * FN
+    en = np.where(down > 0, np.arccos(2 * immersion - 1), 0.0)
+    ex = np.where(down > 0, np.pi, np.arccos(1 - 2 * immersion))
+    phi = np.arange(2 * steps + 1) * (np.pi / TEETH / steps)    # whole and half steps
+    pj = (phi[:, None] + 2 * np.pi * np.arange(TEETH) / TEETH).reshape(
+        (phi.size, TEETH) + (1,) * rpm.ndim)                    # (t, tooth, runs...)
+    p = np.mod(pj, 2 * np.pi)
+    h = np.sum(((p > en) & (p < ex)) * np.sin(pj) * (KT * np.cos(pj) + KN * np.sin(pj)), 1)
+    c = depth / MASS
+    dt = 60.0 / (TEETH * rpm) / steps
+    pad = steps + 1                                             # x = 0 before the start
+    hist = np.zeros((pad + periods * steps + 1,) + rpm.shape)
+    x, v = np.full(rpm.shape, 1e-6), np.zeros(rpm.shape)
+    hist[pad] = x
+    peak = np.zeros((periods,) + rpm.shape)
+
+    def acc(x, v, hh, xd):
+        return -w * w * x - 2 * ZETA * w * v - c * hh * (x - xd)
+
+    for n in range(periods * steps):
+        i, q = n % steps, pad + n - steps                       # q: t - tau
+        xm, x0, x1, x2 = hist[q - 1], hist[q], hist[q + 1], hist[q + 2]
+        xh = (9 * (x0 + x1) - xm - x2) / 16
+        k1x, k1v = v, acc(x, v, h[2 * i], x0)
+        k2x = v + dt / 2 * k1v
+        k2v = acc(x + dt / 2 * k1x, k2x, h[2 * i + 1], xh)
+        k3x = v + dt / 2 * k2v
+        k3v = acc(x + dt / 2 * k2x, k3x, h[2 * i + 1], xh)
+        k4x = v + dt * k3v
+        k4v = acc(x + dt * k3x, k4x, h[2 * i + 2], x1)
+        x = x + dt / 6 * (k1x + 2 * k2x + 2 * k3x + k4x)
+        v = v + dt / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
+        hist[pad + n + 1] = x
+        peak[n // steps] = np.maximum(peak[n // steps], np.abs(x))
+    half = np.arange(periods // 2, periods)
+    slope = np.polyfit(half, np.log(peak[half]).reshape(half.size, -1), 1)[0]
+    return np.exp(slope).reshape(rpm.shape)
+
+
+#: speeds of 201 (5,000-25,000 rpm) at which the old scan stepped over a band (issue 19)
+BANDS = [(1.0, True, 18700.0), (0.1, False, 8400.0), (0.1, False, 11800.0),
+         (0.5, False, 13000.0), (0.5, False, 20200.0), (0.05, True, 7700.0)]
+
+
+@pytest.mark.parametrize("immersion, down, rpm", BANDS)
+def test_sdm_boundary_is_the_first_instability_of_a_fine_scan(dyn, immersion, down, rpm):
+    """The reported depth is the smallest at which the largest multiplier reaches 1: a
+    brute-force scan of 300 depths below it finds every one stable, the depth itself is
+    not; the old scan's answer lies more than 10 % deeper, above an unstable band that the
+    fine scan shows to be followed by stable depths (it stepped over the band)."""
+    mill = cut(immersion, down)
+    a = sdm_lobes(dyn, mill, [rpm], error_estimate=False).depth_m[0]
+    below = a * np.linspace(0, 1 - 1e-3, 301)[1:]
+    assert np.all(sdm_spectral_radius(dyn, mill, [rpm], below)[0] < 1)
+    assert sdm_spectral_radius(dyn, mill, [rpm], [a])[0, 0] >= 1
+    old = old_scan(dyn, mill, rpm)
+    assert old > 1.1 * a
+    above = np.linspace(a, old, 200)
+    rho = sdm_spectral_radius(dyn, mill, [rpm], above)[0]
+    assert np.any(rho < 1) and rho[0] >= 1
+    key = {18700.0: "band_slot_18700", 8400.0: "band_up_8400"}.get(rpm)
+    if key:
+        assert [fmt(x * 1e3, q) for x, q in zip((old, a), QUOTED[key])] == list(QUOTED[key])
+
+
+def band_top(dynamics, mill, rpm, a, old):
+    """The first stable depth above ``a`` on 400 depths up to ``old``."""
+    d = np.linspace(a, old, 400)
+    rho = sdm_spectral_radius(dynamics, mill, [rpm], d)[0]
+    return d[int(np.argmax(rho < 1))]
+
+
+def test_the_bands_against_time_integration(dyn):
+    """In the slot at 18,700 rpm and in up-milling (a/D = 0.1) at 8,400 rpm the old scan
+    reported 3.03 and 3.64 mm; the time integration written in this test grows inside the
+    band below (and, at 8,400 rpm, at 1.03 times the Richardson-corrected boundary: the
+    m = 40 boundary itself is 9 % too deep there), and decays at 0.9 times the boundary and
+    between the band and the old answer."""
+    cases = np.array([(1.0, 1, 18700.0), (0.1, 0, 8400.0)])
+    runs = []
+    for immersion, down, rpm in cases:
+        mill = cut(immersion, bool(down))
+        s = sdm_lobes(dyn, mill, [rpm])
+        a, conv = s.depth_m[0], s.converged_depth_m[0]
+        old = old_scan(dyn, mill, rpm)
+        assert old > 1.3 * a and 1.04 < a / conv < 1.12
+        top = band_top(dyn, mill, rpm, a, old)
+        runs.append([0.9 * conv, 1.05 * conv, (a + top) / 2, (top + old) / 2])
+    depths = np.array(runs)                                           # (case, run)
+    g = integrated_growth(cases[:, :1], cases[:, 1:2], cases[:, 2:], depths)
+    np.testing.assert_array_equal(g > 1, [[False, True, True, False]] * 2)
+    assert np.all(np.abs(g - 1) > 1e-3)
+    conv = depths[:, 0] / 0.9
+    assert [fmt(x * 1e3, q) for x, q in zip(conv, QUOTED["tint_conv_mm"])] == list(
+        QUOTED["tint_conv_mm"])
+    got = [fmt(x, q) for x, q in zip(g.ravel(), QUOTED["tint_growth"])]
+    assert got == list(QUOTED["tint_growth"])
+
+
+def test_error_estimate_follows_the_convergence(dyn):
+    """``depth_error_m`` (Richardson from m = 40 and 80) against the error of the m = 40
+    boundary measured with m = 160 (the Richardson limit of m = 80 and 160): within 12 %
+    of it in up-milling at a/D = 0.1, where m = 40 is 10-17 % too deep, and in the slot."""
+    for immersion, down, rpm in ((0.1, False, (5000.0, 6800.0, 9000.0)),
+                                 (1.0, True, (6800.0,))):
+        mill = cut(immersion, down)
+        s = sdm_lobes(dyn, mill, rpm, rtol=1e-6)
+        a80 = s.depth_m - 0.75 * s.depth_error_m           # the m = 80 boundary
+        a160 = sdm_lobes(dyn, mill, rpm, steps_per_period=160, rtol=1e-6,
+                         error_estimate=False).depth_m
+        limit = a160 - (a80 - a160) / 3
+        true = s.depth_m - limit
+        assert np.all(true / limit > 0.09)
+        np.testing.assert_allclose(s.depth_error_m, true, rtol=0.12)
+        np.testing.assert_allclose(s.converged_depth_m, limit, rtol=0.02)
+        if immersion == 0.1:
+            got = [fmt(100 * x, q) for x, q in zip(true / limit, QUOTED["err40_pct"])]
+            assert got == list(QUOTED["err40_pct"])
+            got = [fmt(100 * x, q) for x, q in zip(s.depth_error_m / limit,
+                                                   QUOTED["est40_pct"])]
+            assert got == list(QUOTED["est40_pct"])
+
+
+def test_the_zoa_misses_the_flip_lobes_and_says_so(dyn):
+    """a/D = 0.1 down-milling: the SDM's lowest boundary is a flip lobe (17,600-18,600
+    rpm); the ZOA's minimum stable depth (its floor) lies 32 % above it and its boundary at
+    that speed 3.5 times as deep; the ZOA result says so. Its note is empty only where
+    K(t) is constant (a slot with an even number of teeth >= 4), checked against the step
+    averages of K."""
+    mill = cut(0.1)
+    rpm = np.arange(17600.0, 18601.0, 50.0)
+    s = sdm_lobes(dyn, mill, rpm, error_estimate=False)
+    z = zoa_lobes(dyn, mill, rpm)
+    i = int(np.argmin(s.depth_m))
+    assert s.flip[i] and 0 < i < rpm.size - 1
+    over = z.floor_m / s.depth_m[i]
+    ratio = z.depth_m[i] / s.depth_m[i]
+    assert fmt(100 * (over - 1), QUOTED["zoa_over_flip_pct"]) == QUOTED["zoa_over_flip_pct"]
+    assert fmt(ratio, QUOTED["zoa_at_flip_ratio"]) == QUOTED["zoa_at_flip_ratio"]
+    assert fmt(s.depth_m[i] * 1e3, QUOTED["tenth_flip_mm"]) == QUOTED["tenth_flip_mm"]
+    assert fmt(rpm[i], QUOTED["tenth_flip_rpm"]) == QUOTED["tenth_flip_rpm"]
+    assert "flip" in z.note and f"{ratio:.1f} times" in z.note
+    assert "interrupted cut (no tooth cuts for 80 %" in z.note
+    from machdyn.analysis.chatter import cutting_is_constant, idle_fraction
+
+    assert idle_fraction(mill) == pytest.approx(1 - 2 * math.acos(0.8) / (2 * np.pi))
+    for teeth in (2, 3, 4, 5, 6, 8):
+        for immersion in (0.1, 0.5, 1.0):
+            m = Milling(teeth, 0.01, KT, KN, immersion, True)
+            k = step_cutting_matrices(m, 96)
+            const = np.abs(k - k.mean(0)).max() <= 1e-12 * np.abs(k).max()
+            assert cutting_is_constant(m) == const
+            assert (zoa_lobes(dyn, m, [10000.0]).note == "") == const
+
+
+def test_results_stay_backward_compatible():
+    """SDMLobes and Lobes built with the fields they had (positionally) still work."""
+    from machdyn.analysis.chatter import SDMLobes
+    from machdyn.analysis.lobes_map import Lobes
+
+    s = SDMLobes(np.array([1e4]), np.array([1e-3]), np.array([-1 + 0j]), np.array([900.0]),
+                 np.array([True]), 40, SDMOrder.ZEROTH, 0.05)
+    assert np.isnan(s.depth_error_m).all() and np.isnan(s.converged_depth_m).all()
+    lo = Lobes("sdm", np.array([1e4]), np.array([1e-3]), np.array([900.0]),
+               np.array([-1]), np.array([True]), 40, math.nan, 1)
+    assert lo.note == "" and np.isnan(lo.depth_error_m).all()
+    assert lo.to_json()["depth_error_m"] == [None]
 
 
 # ------------------------------------------------------------------ the fast SDM path
@@ -689,13 +901,13 @@ def test_read_uff58_errors(tmp_path):
 GANTRY = {
     "dominant_lo_hz": "40.7", "dominant_hi_hz": "157.4",
     "mid_zoa": ("9.737", "1185", "47.6"), "end_zoa": ("13.97", "2170", "94.9"),
-    "mid_sdm_at_min": ("9.830", "47.7"), "end_sdm_at_min": ("14.09", "49.7"),
+    "mid_sdm_at_min": ("9.829", "47.7"), "end_sdm_at_min": ("14.09", "49.7"),
     "mid_best": ("24.63", "705"), "end_best": ("90.46", "1450"),
     "mid_sdm_at_best": "26.70", "end_sdm_at_best": ("24.39", "42.3"),
     "agree_pct": "0.95", "end_tp_at_min_hz": "144.7", "end_sdm80_at_best": "24.38",
     "end_sim": ("0.952", "1.038"), "end_tp_at_best_hz": "96.7", "end_alias_hz": "54.4",
     "end_modes_hz": ("40.7", "50.8"),
-    "mid_flip": ("7.631", "48.2", "96.3", "10.27"), "mid_flip_pct": "28",
+    "mid_flip": ("7.630", "48.2", "96.3", "10.27"), "mid_flip_pct": "28",
     "map_first_mm": "12.05", "map_min": ("9.728", "-0.04", "1160"), "map_last_mm": "13.97",
     "map_less_pct": "30", "map_ranges_10mm": ("300–425", "470–1055", "1355–3000"),
     "map_best": ("705", "24.30"),

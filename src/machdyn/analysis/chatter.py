@@ -419,7 +419,9 @@ class ZOALobes:
     its lobe number ``k`` (whole waves between passes; -1 where none). ``floor_m`` the
     smallest ``a_lim`` over the chatter-frequency grid (the lobes' minima, speed-free) at
     ``floor_hz``; ``curve_hz`` and ``curve_depth_m`` (b, c) the critical depth per
-    eigenvalue branch ``b`` over the grid (inf where none)."""
+    eigenvalue branch ``b`` over the grid (inf where none). ``note`` (:func:`zoa_note`)
+    says that the method misses the flip lobes the time-varying cutting force can cause
+    and that its boundary can then be too deep."""
 
     rpm: np.ndarray
     depth_m: np.ndarray
@@ -429,6 +431,40 @@ class ZOALobes:
     floor_hz: float
     curve_hz: np.ndarray
     curve_depth_m: np.ndarray
+    note: str = ""
+
+
+def idle_fraction(milling: Milling) -> float:
+    """The fraction of the tooth period during which no tooth cuts: ``1 - N (phi_ex -
+    phi_en) / (2 pi)``, 0 when a tooth is always in the cut (an uninterrupted cut)."""
+    return max(0.0, 1.0 - milling.teeth * (milling.exit_angle - milling.entry_angle)
+               / (2 * math.pi))
+
+
+def cutting_is_constant(milling: Milling) -> bool:
+    """True where ``K(t)`` does not vary: ``f n'`` holds only the mean and the second
+    harmonic of the tooth angle, so ``K`` is constant only if as many teeth cut at every
+    instant and their ``e^{2 i phi_j}`` sum to zero: a slot (a/D = 1) with an even number of
+    teeth, four or more (two at right angles, ...). Any other helix-free cut varies."""
+    return (milling.radial_immersion == 1.0 and milling.teeth >= 4
+            and milling.teeth % 2 == 0)
+
+
+def zoa_note(milling: Milling) -> str:
+    """What the zero-order method misses in ``milling`` (empty where nothing): it keeps
+    only the mean ``K0`` of the cutting matrix; where ``K(t)`` varies
+    (:func:`cutting_is_constant`) flip (period-doubling) lobes can lie below the
+    zero-order ones, most where the cut is interrupted (:func:`idle_fraction` > 0, low
+    radial immersion)."""
+    if cutting_is_constant(milling):
+        return ""
+    idle = idle_fraction(milling)
+    where = (f"an interrupted cut (no tooth cuts for {100 * idle:.0f} % of the tooth "
+             "period)" if idle > 0 else "the cutting force varies over the tooth period")
+    return (f"zero-order method: {where}, so flip (period-doubling) lobes can lie below "
+            "these lobes, and the zero-order method does not see them: its limiting depth "
+            "can be too deep (in the benchmark at a/D = 0.1, 3.5 times at a flip lobe's "
+            "minimum); check chosen speeds with the semi-discretisation (sdm)")
 
 
 def _chatter_grid(dyn: ModalDynamics) -> np.ndarray:
@@ -498,7 +534,7 @@ def zoa_lobes(dynamics: ModalDynamics | FRFDynamics, milling: Milling, rpm, *,
                                                            * s.min())) + 1))
     best, best_hz, best_k = _lowest_lobe(s, f, w, depth, eps, milling.teeth, kmax)
     return ZOALobes(s, best, best_hz, best_k, float(depth[jmin]), float(f[jmin[0]]),
-                    f, depth.T.copy())
+                    f, depth.T.copy(), zoa_note(milling))
 
 
 def _lowest_lobe(s, f, w, depth, eps, teeth, kmax):
@@ -864,7 +900,12 @@ class SDMLobes:
     ``rpm`` (s,); ``depth_m`` (s,) the smallest unstable axial depth (the stable region is
     below it; inf where stable up to ``depth_max_m``); ``multiplier`` (s,) the critical
     Floquet multiplier there; ``chatter_hz`` (s,) its vibration frequency nearest a mode;
-    ``flip`` (s,) True where the multiplier is real and negative (period doubling)."""
+    ``flip`` (s,) True where the multiplier is real and negative (period doubling).
+    ``depth_error_m`` (s,) the estimated discretisation error of ``depth_m`` (m; positive:
+    ``depth_m`` lies above the converged boundary, on the unsafe side), by Richardson
+    extrapolation from the boundary at twice the steps, second order assumed: ``(4/3)
+    (a_m - a_2m)``; NaN where it was not computed or either boundary is not finite.
+    ``converged_depth_m = depth_m - depth_error_m``."""
 
     rpm: np.ndarray
     depth_m: np.ndarray
@@ -874,6 +915,18 @@ class SDMLobes:
     steps_per_period: int
     order: SDMOrder
     depth_max_m: float
+    depth_error_m: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.depth_error_m is None:
+            object.__setattr__(self, "depth_error_m",
+                               np.full(np.shape(self.depth_m), np.nan))
+
+    @property
+    def converged_depth_m(self) -> np.ndarray:
+        """(s,) ``depth_m - depth_error_m``: the Richardson estimate of the converged
+        boundary (NaN where no error estimate)."""
+        return self.depth_m - self.depth_error_m
 
 
 def chatter_frequency(dynamics: ModalDynamics, milling: Milling, rpm, multiplier
@@ -892,61 +945,209 @@ def chatter_frequency(dynamics: ModalDynamics, milling: Milling, rpm, multiplier
     return np.take_along_axis(cand, np.argmin(dist, 0)[None], 0)[0]
 
 
+#: a grid peak of the spectral radius is refined while the parabola through its bracket,
+#: its rise above the best value found multiplied by this factor, still reaches 1
+PEAK_SAFETY = 4.0
+#: at most this many refinements of one peak
+PEAK_MAX_ITER = 40
+#: an interval between two stable depths whose largest multipliers are not one smooth
+#: branch (real at one end and complex at the other, of opposite signs, or turned by more
+#: than this angle, rad) is halved, down to :data:`SWITCH_WIDTH` (relative)
+SWITCH_ANGLE = math.pi / 8
+SWITCH_WIDTH = 1e-3
+_GOLD = (3 - math.sqrt(5)) / 2
+
+
+def _peak_rise(xa, fa, xc, fc, xb, fb) -> np.ndarray:
+    """The rise above ``fc`` of the vertex of the parabola through three points with
+    ``fc >= fa, fb`` (0 where the points lie on a line)."""
+    h1, h2 = xc - xa, xb - xc
+    d1 = (fc - fa) / h1
+    d2 = (fb - fc) / h2
+    curv = 2 * (d2 - d1) / (h1 + h2)                    # <= 0
+    slope = (d1 * h2 + d2 * h1) / (h1 + h2)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(curv < 0, slope ** 2 / (-2 * curv), 0.0)
+
+
+def _switches(m0: complex, m1: complex) -> bool:
+    """True where the largest multipliers at two depths are not one smooth branch."""
+    r0 = abs(m0.imag) <= 1e-9 * abs(m0)
+    r1 = abs(m1.imag) <= 1e-9 * abs(m1)
+    if r0 != r1:
+        return True
+    if r0:
+        return (m0.real < 0) != (m1.real < 0)
+    return abs(np.angle(m1 / m0)) > SWITCH_ANGLE
+
+
+def _first_instability(dyn, milling, s, grid, steps, order, rtol, depth_max):
+    """The smallest depth (S,) at which the largest multiplier reaches 1, and that
+    multiplier, at speeds ``s`` (sdm_lobes): the upward scan on ``grid`` to the first
+    unstable depth; below it, intervals where the largest multiplier switches branch are
+    halved and every local maximum of the spectral radius is refined (a band rising above
+    1 between two stable depths); the lowest unstable bracket is bisected to ``rtol``."""
+    S, G = s.size, grid.size
+    mus = np.full((S, G), np.nan + 0j)
+    first = np.full(S, G)                               # first unstable grid index
+    todo = np.arange(S)
+    for j, a in enumerate(grid):
+        if not todo.size:
+            break
+        m = _batched_critical(dyn, milling, s[todo], np.full(todo.size, a), steps, order)
+        mus[todo, j] = m
+        bad = np.abs(m) >= 1
+        first[todo[bad]] = j
+        todo = todo[~bad]
+    # depth 0: the free structure, the multiplier e^{(-zeta w + i w_d) tau} of the least
+    # damped mode
+    k = int(np.argmin(dyn.damping_ratio * dyn.omega))
+    lam = dyn.omega[k] * (-dyn.damping_ratio[k] + 1j * math.sqrt(1 - dyn.damping_ratio[k]
+                                                                  ** 2))
+    mu0 = np.exp(lam * milling.tooth_period_s(s))
+    mu0 = mu0.real + 1j * np.abs(mu0.imag)              # as _largest reports it
+    narrow = SWITCH_WIDTH * grid[0]                      # the narrowest halved interval
+    # per speed: the stable depths (ascending) and their multipliers, and the lowest
+    # unstable depth found (inf: none)
+    pts = [[0.0] + list(grid[:min(first[i], G)]) for i in range(S)]
+    val = [[mu0[i]] + list(mus[i, :min(first[i], G)]) for i in range(S)]
+    top = [float(grid[first[i]]) if first[i] < G else math.inf for i in range(S)]
+    top_mu = [mus[i, first[i]] if first[i] < G else np.nan + 0j for i in range(S)]
+
+    def evaluate(which, depths):
+        """Evaluate at (speed index, depth) pairs; unstable ones lower ``top``."""
+        if not which:
+            return []
+        m = _batched_critical(dyn, milling, s[np.array(which)], np.array(depths), steps,
+                              order)
+        for i, a, mu in zip(which, depths, m):
+            if abs(mu) >= 1 and a < top[i]:
+                top[i], top_mu[i] = a, mu
+        return m
+
+    def insert(i, a, mu):
+        if abs(mu) < 1 and a < top[i]:
+            j = int(np.searchsorted(pts[i], a))
+            pts[i].insert(j, a)
+            val[i].insert(j, mu)
+
+    # branch switches between stable depths: halve
+    while True:
+        which, depths = [], []
+        for i in range(S):
+            p, v = pts[i], val[i]
+            for j in range(len(p) - 1):
+                if p[j + 1] >= top[i]:
+                    break
+                w = p[j + 1] - p[j]
+                if w > SWITCH_WIDTH * p[j + 1] and w > narrow and _switches(v[j], v[j + 1]):
+                    which.append(i)
+                    depths.append((p[j] + p[j + 1]) / 2)
+        if not which:
+            break
+        for i, a, mu in zip(which, depths, evaluate(which, depths)):
+            insert(i, a, mu)
+    # local maxima of the spectral radius between stable depths: golden-section search
+    pk = []                                           # (speed, xa, fa, xc, fc, xb, fb)
+    for i in range(S):
+        p, f = pts[i], np.abs(val[i])
+        for j in range(1, len(p) - 1):
+            if f[j - 1] <= f[j] > f[j + 1] and p[j + 1] < top[i]:
+                pk.append((i, p[j - 1], f[j - 1], p[j], f[j], p[j + 1], f[j + 1]))
+    if pk:
+        ps = np.array([q[0] for q in pk])
+        xa, fa, xc, fc, xb, fb = (np.array([q[c] for q in pk]) for c in range(1, 7))
+        open_ = np.ones(ps.size, bool)
+        for _ in range(PEAK_MAX_ITER):
+            open_ &= (fc + PEAK_SAFETY * _peak_rise(xa, fa, xc, fc, xb, fb) >= 1) & (
+                (xb - xa) > rtol * xc) & (xb < np.array(top)[ps])
+            k = np.flatnonzero(open_)
+            if not k.size:
+                break
+            right = (xb[k] - xc[k]) >= (xc[k] - xa[k])
+            x = np.where(right, xc[k] + _GOLD * (xb[k] - xc[k]),
+                         xc[k] - _GOLD * (xc[k] - xa[k]))
+            m = evaluate(list(ps[k]), list(x))
+            f = np.abs(m)
+            for i, a, mu in zip(ps[k], x, m):
+                insert(i, a, mu)
+            up = f >= 1
+            open_[k[up]] = False
+            k, x, f, right = k[~up], x[~up], f[~up], right[~up]
+            better = f > fc[k]
+            na = np.where(better, np.where(right, xc[k], xa[k]), np.where(right, xa[k], x))
+            nfa = np.where(better, np.where(right, fc[k], fa[k]), np.where(right, fa[k], f))
+            nb = np.where(better, np.where(right, xb[k], xc[k]), np.where(right, x, xb[k]))
+            nfb = np.where(better, np.where(right, fb[k], fc[k]), np.where(right, f, fb[k]))
+            nc = np.where(better, x, xc[k])
+            nfc = np.where(better, f, fc[k])
+            xa[k], fa[k], xb[k], fb[k], xc[k], fc[k] = na, nfa, nb, nfb, nc, nfc
+    hi = np.array([t if math.isfinite(t) else depth_max for t in top])
+    found = np.isfinite(np.array(top))
+    lo = np.array([max([a for a in pts[i] if a < hi[i]], default=0.0) for i in range(S)])
+    mu = np.array(top_mu, complex)
+    idx = np.flatnonzero(found)
+    while idx.size and np.max((hi[idx] - lo[idx]) / hi[idx]) > rtol:
+        mid = (lo[idx] + hi[idx]) / 2
+        m = _batched_critical(dyn, milling, s[idx], mid, steps, order)
+        bad = np.abs(m) >= 1
+        hi[idx] = np.where(bad, mid, hi[idx])
+        lo[idx] = np.where(bad, lo[idx], mid)
+        mu[idx] = np.where(bad, m, mu[idx])
+    return np.where(found, hi, np.inf), mu
+
+
 def sdm_lobes(dynamics: ModalDynamics, milling: Milling, rpm, *, steps_per_period: int = 40,
               order: SDMOrder = SDMOrder.ZEROTH, depth_max_m: float | None = None,
-              scan: int = 16, rtol: float = 1e-4) -> SDMLobes:
-    """Stability boundary by semi-discretisation at spindle speeds ``rpm``.
+              scan: int = 48, rtol: float = 1e-4, error_estimate: bool = True) -> SDMLobes:
+    """Stability boundary by semi-discretisation at spindle speeds ``rpm``: the smallest
+    depth at which the largest Floquet multiplier reaches 1.
 
     At each speed the spectral radius is scanned on ``scan`` depths, geometric from a
     quarter of the zero-order floor (:func:`zoa_lobes`) to ``depth_max_m`` (default 50
-    times that floor), upwards and only up to the first unstable one; that depth and the
-    one below it are refined by bisection to ``rtol`` (relative), every speed bisected the
-    same number of times. A stable island above the first instability is not reported:
-    the boundary is the lowest depth that chatters. ``multiplier`` is the one found at the
-    reported depth."""
+    times that floor), upwards and only up to the first unstable one. An unstable band can
+    lie between two stable grid depths (the radius rises above 1 and falls back): every
+    local maximum of the radius on the grid below the first unstable depth (depth 0
+    included, where the radius is the free structure's ``e^{-zeta w tau}``) is refined by
+    golden-section search while the parabola through its bracket, its rise taken
+    :data:`PEAK_SAFETY` times, still reaches 1. The lowest unstable bracket is bisected to
+    ``rtol`` (relative), every speed the same number of times. A stable island above the
+    first instability is not reported. ``multiplier`` is the one found at the reported
+    depth. A band that shows on the grid neither as a local maximum nor at a grid depth
+    (narrower than a grid step and lying wholly on a rising or falling flank) can still
+    be missed (docs/chatter.md).
+
+    ``error_estimate``: also the boundary at ``2 steps_per_period`` steps, for
+    :attr:`SDMLobes.depth_error_m` (about two to three times the work of the boundary
+    itself)."""
     _check_sdm(dynamics, steps_per_period, order)
     s = _rpm(rpm)
     if isinstance(scan, bool) or not isinstance(scan, (int, np.integer)) or scan < 2:
         raise MachdynError(f"scan must be a whole number >= 2, got {scan!r}")
     if not (math.isfinite(rtol) and 0 < rtol < 0.1):
         raise MachdynError(f"rtol must be in (0, 0.1), got {rtol!r}")
+    if not isinstance(error_estimate, (bool, np.bool_)):
+        raise MachdynError(f"error_estimate must be True or False, got {error_estimate!r}")
     floor = zoa_lobes(dynamics, milling, [s.min()]).floor_m
     if depth_max_m is None:
         depth_max_m = 50 * floor
     if not (math.isfinite(depth_max_m) and depth_max_m > 0):
         raise MachdynError(f"depth_max_m must be a finite depth > 0 m, got {depth_max_m!r}")
     grid = np.geomspace(min(floor / 4, depth_max_m / 2), depth_max_m, scan)
-    # the scan, upwards: a speed leaves it at its first unstable depth (the depths above
-    # that one do not change the result, so they are not evaluated)
-    first = np.full(s.size, -1)
-    mu = np.full(s.size, np.nan + 0j)                    # the multiplier at ``hi``
-    todo = np.arange(s.size)
-    for j, a in enumerate(grid):
-        if not todo.size:
-            break
-        m = _batched_critical(dynamics, milling, s[todo], np.full(todo.size, a),
-                              steps_per_period, order)
-        bad = np.abs(m) >= 1
-        first[todo[bad]] = j
-        mu[todo[bad]] = m[bad]
-        todo = todo[~bad]
-    found = first >= 0
-    hi = np.where(found, grid[np.maximum(first, 0)], depth_max_m)
-    lo = np.where(first > 0, grid[np.maximum(first - 1, 0)], 0.0)
-    idx = np.flatnonzero(found)
-    while idx.size and np.max((hi[idx] - lo[idx]) / hi[idx]) > rtol:
-        mid = (lo[idx] + hi[idx]) / 2
-        m = _batched_critical(dynamics, milling, s[idx], mid, steps_per_period, order)
-        bad = np.abs(m) >= 1
-        hi[idx] = np.where(bad, mid, hi[idx])
-        lo[idx] = np.where(bad, lo[idx], mid)
-        mu[idx] = np.where(bad, m, mu[idx])
-    depth = np.where(found, hi, np.inf)
+    m = int(steps_per_period)
+    depth, mu = _first_instability(dynamics, milling, s, grid, m, order, rtol,
+                                   float(depth_max_m))
+    err = np.full(s.size, np.nan)
+    if error_estimate:
+        fine, _ = _first_instability(dynamics, milling, s, grid, 2 * m, order, rtol,
+                                     float(depth_max_m))
+        ok = np.isfinite(fine) & np.isfinite(depth)
+        err[ok] = (depth[ok] - fine[ok]) * 4 / 3
+    found = np.isfinite(depth)
     hz = np.where(found, chatter_frequency(dynamics, milling, s, np.where(found, mu, 1.0)),
                   np.nan)
     flip = found & (mu.real < 0) & (np.abs(mu.imag) <= 1e-9 * np.abs(mu))
-    return SDMLobes(s, depth, mu, hz, flip, int(steps_per_period), order,
-                    float(depth_max_m))
+    return SDMLobes(s, depth, mu, hz, flip, m, order, float(depth_max_m), err)
 
 
 # ---------------------------------------------------------------------------------------

@@ -58,7 +58,11 @@ class Lobes:
     (-1 where none, and for the SDM); ``flip`` (s,) the SDM's period-doubling boundaries
     (all False for the ZOA). ``method`` ``"zoa"`` or ``"sdm"``; ``steps_per_period`` of the
     SDM (0 for the ZOA); ``floor_m`` the zero-order floor (the lobes' lowest minimum over
-    any speed; NaN for the SDM); ``modes`` the number of modes used."""
+    any speed; NaN for the SDM); ``modes`` the number of modes used. ``depth_error_m`` (s,)
+    the SDM's estimated discretisation error of ``depth_m`` (:class:`~machdyn.analysis.
+    chatter.SDMLobes`; positive: too deep; NaN for the ZOA); ``note`` what the method can
+    miss here (the ZOA's flip lobes, :class:`~machdyn.analysis.chatter.ZOALobes`), or
+    empty."""
 
     method: str
     rpm: np.ndarray
@@ -69,6 +73,13 @@ class Lobes:
     steps_per_period: int = 0
     floor_m: float = math.nan
     modes: int = 0
+    depth_error_m: np.ndarray | None = None
+    note: str = ""
+
+    def __post_init__(self):
+        if self.depth_error_m is None:
+            object.__setattr__(self, "depth_error_m",
+                               np.full(np.shape(self.depth_m), np.nan))
 
     @property
     def minimum(self) -> tuple[float, float, float]:
@@ -100,6 +111,9 @@ class Lobes:
         else:
             out["flip"] = [bool(f) for f in self.flip]
             out["steps_per_period"] = self.steps_per_period
+            out["depth_error_m"] = fin(self.depth_error_m)
+        if self.note:
+            out["note"] = self.note
         return out
 
 
@@ -129,7 +143,7 @@ def compute_lobes(dynamics: ModalDynamics | FRFDynamics, milling: Milling, rpm, 
         z = zoa_lobes(dynamics, milling, rpm)
         n = dynamics.frequency_hz.size if isinstance(dynamics, ModalDynamics) else 0
         return Lobes("zoa", z.rpm, z.depth_m, z.chatter_hz, z.lobe.astype(int),
-                     np.zeros(z.rpm.size, bool), 0, z.floor_m, n)
+                     np.zeros(z.rpm.size, bool), 0, z.floor_m, n, note=z.note)
     if not isinstance(dynamics, ModalDynamics):
         raise MachdynError("the semi-discretisation needs modal dynamics, not a measured "
                            "FRF: use the zero-order method (zoa) for an FRF, or give modes")
@@ -137,7 +151,7 @@ def compute_lobes(dynamics: ModalDynamics | FRFDynamics, milling: Milling, rpm, 
     s = sdm_lobes(dyn, milling, rpm, steps_per_period=steps_per_period, order=SDMOrder.ZEROTH)
     return Lobes("sdm", s.rpm, s.depth_m, s.chatter_hz, np.full(s.rpm.size, -1),
                  np.asarray(s.flip, bool), s.steps_per_period, math.nan,
-                 dyn.frequency_hz.size)
+                 dyn.frequency_hz.size, s.depth_error_m)
 
 
 @dataclass(frozen=True)
