@@ -28,16 +28,28 @@ machdyn does not need them.
 
 from __future__ import annotations
 
+import functools
+import ipaddress
 import logging
+import math
 import os
+import re
+import socket
+import threading
+import time
 from contextlib import contextmanager
+from dataclasses import dataclass
 
 from ..errors import MachdynError
 
 #: Environment of the worker processes of :meth:`DaskExecutor.local`: one BLAS thread.
 WORKER_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
-#: Seconds to wait for a scheduler given by address.
+#: Seconds to wait for a scheduler given by address, all steps together: resolving its
+#: name, the TCP connection, dask's handshake (a server that accepts and never answers is
+#: given up after this time) and at least one worker.
 CONNECT_TIMEOUT = 10.0
+#: Dask's default scheduler port, for the examples in messages.
+DEFAULT_PORT = 8786
 
 _INSTALL = "dask.distributed is not installed (pip install 'dask[distributed]')"
 
@@ -48,6 +60,185 @@ def _distributed():
     except ImportError as exc:
         raise MachdynError(_INSTALL) from exc
     return distributed
+
+
+def available_cores() -> int:
+    """Cores this process may run on."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):  # not on every platform
+        return max(1, os.cpu_count() or 1)
+
+
+# ------------------------------------------------------------------ scheduler addresses
+_LABEL = re.compile(r"^(?!-)[A-Za-z0-9-]{1,63}(?<!-)$")
+_EXAMPLE = f"tcp://host:{DEFAULT_PORT} (or host:{DEFAULT_PORT}, tcp://[::1]:{DEFAULT_PORT})"
+
+
+@dataclass(frozen=True)
+class SchedulerAddress:
+    """A dask scheduler's TCP address: ``host`` (a name, an IPv4 or an IPv6 address) and
+    ``port``."""
+
+    host: str
+    port: int
+
+    @property
+    def uri(self) -> str:
+        """``tcp://host:port``, an IPv6 address in brackets."""
+        host = f"[{self.host}]" if ":" in self.host else self.host
+        return f"tcp://{host}:{self.port}"
+
+
+def parse_address(text: str) -> SchedulerAddress:
+    """``tcp://HOST:PORT`` or ``HOST:PORT`` -> :class:`SchedulerAddress`, checked before
+    anything connects: the scheme (tcp only: ``tls://`` needs certificates, which a
+    ``distributed.Client`` made in Python carries), a host name of letters, digits, dots and
+    hyphens or an IP address (IPv6 in brackets), a port 1-65535, nothing after it. Raises
+    :class:`MachdynError` that says what is wrong and what is expected."""
+    if not isinstance(text, str):
+        raise MachdynError(f"the address of the dask scheduler must be text, got {text!r}")
+    raw = text.strip()
+    if not raw:
+        raise MachdynError(f"the address of the dask scheduler is empty; give {_EXAMPLE}")
+
+    def bad(why: str) -> MachdynError:
+        return MachdynError(f"{raw!r} is not a dask scheduler address: {why}; give {_EXAMPLE}")
+
+    rest = raw
+    if "://" in raw:
+        scheme, rest = raw.split("://", 1)
+        if scheme.lower() == "tls":
+            raise bad("tls:// needs certificates, which cannot be given here; connect a "
+                      "distributed.Client with its security in Python and pass that client "
+                      "to DaskExecutor")
+        if scheme.lower() != "tcp":
+            raise bad(f"the protocol {scheme!r} is not supported, only tcp")
+    if any(c in rest for c in "/?#@") or any(c.isspace() or not c.isprintable() for c in rest):
+        raise bad("it has characters that belong to no host and port (a path, a space, a "
+                  "control character)")
+    if rest.startswith("["):
+        close = rest.find("]")
+        if close < 0:
+            raise bad("the '[' of an IPv6 address is not closed")
+        host, after = rest[1:close], rest[close + 1:]
+        try:
+            ipaddress.IPv6Address(host)
+        except ValueError:
+            raise bad(f"{host!r} in brackets is not an IPv6 address") from None
+        if not after.startswith(":"):
+            raise bad("the port is missing after the IPv6 address")
+        port_text = after[1:]
+    else:
+        host, sep, port_text = rest.rpartition(":")
+        if not sep:
+            raise bad("the port is missing")
+        if ":" in host:
+            raise bad("an IPv6 address goes in brackets")
+        if not host:
+            raise bad("the host is missing")
+        if re.fullmatch(r"[0-9.]+", host):
+            try:
+                ipaddress.IPv4Address(host)
+            except ValueError:
+                raise bad(f"{host!r} is not an IPv4 address") from None
+        elif len(host) > 253 or not all(_LABEL.match(x) for x in host.rstrip(".").split(".")):
+            raise bad(f"{host!r} is not a host name (letters, digits and hyphens between dots)")
+    if not port_text:
+        raise bad("the port is missing")
+    if not port_text.isascii() or not port_text.isdigit() or not 1 <= int(port_text) <= 65535:
+        raise bad(f"the port {port_text!r} is not a number 1-65535")
+    return SchedulerAddress(host, int(port_text))
+
+
+def _within(seconds: float, fn, what: str):
+    """``fn()`` in a daemon thread, waited for at most ``seconds``: name resolution and
+    dask's handshake can block beyond any timeout of their own. ``what`` says what is
+    waited for, in the message of the :class:`MachdynError` raised when time runs out."""
+    box: dict = {}
+
+    def run():
+        try:
+            box["value"] = fn()
+        except BaseException as exc:  # noqa: BLE001 - handed to the caller
+            box["error"] = exc
+
+    worker = threading.Thread(target=run, name="machdyn-dask-connect", daemon=True)
+    worker.start()
+    worker.join(max(0.0, seconds))
+    if worker.is_alive():
+        raise MachdynError(f"{what} within {seconds:.3g} s")
+    if "error" in box:
+        raise box["error"]
+    return box["value"]
+
+
+def _reach(address: SchedulerAddress, timeout: float) -> str:
+    """Check that a dask scheduler answers at ``address`` within ``timeout`` (s): the name
+    resolves, a TCP connection opens, and the server answers dask's handshake. Returns the
+    URI of the IP address reached. Each failure is a :class:`MachdynError` that says which
+    step failed."""
+    start = time.monotonic()
+
+    def left() -> float:
+        return timeout - (time.monotonic() - start)
+
+    where = f"the dask scheduler at {address.uri}"
+    try:
+        infos = _within(left(), lambda: socket.getaddrinfo(
+            address.host, address.port, type=socket.SOCK_STREAM),
+            f"cannot connect to {where}: its name {address.host!r} did not resolve")
+    except socket.gaierror as exc:
+        raise MachdynError(f"cannot connect to {where}: the host name {address.host!r} does "
+                           f"not resolve ({exc.strerror or exc})") from None
+    refused = None
+    for family, kind, proto, _name, sockaddr in infos:
+        if left() <= 0:
+            break
+        try:
+            with socket.socket(family, kind, proto) as sock:
+                sock.settimeout(left())
+                sock.connect(sockaddr)
+        except ConnectionRefusedError as exc:
+            refused = exc
+            continue
+        except TimeoutError:
+            break
+        except OSError as exc:
+            raise MachdynError(f"cannot connect to {where}: {exc.strerror or exc}") from None
+        reached = SchedulerAddress(sockaddr[0], address.port).uri
+        _within(left() + 1.0, functools.partial(_handshake, reached, max(0.1, left())),
+                f"{where} accepted the connection but did not answer as a dask scheduler")
+        return reached
+    if refused is not None:
+        raise MachdynError(f"cannot connect to {where}: nothing listens there (connection "
+                           f"refused); start the scheduler (dask scheduler --port "
+                           f"{address.port}) or check the address") from None
+    raise MachdynError(f"cannot connect to {where}: no answer within {timeout:.3g} s (the "
+                       "host is unreachable, or a firewall drops the connection)")
+
+
+def _handshake(uri: str, timeout: float) -> None:
+    """Open and close a dask comm to ``uri`` (dask's handshake), in an event loop of this
+    thread, cancelled after ``timeout``: ``distributed.comm.connect`` itself waits for the
+    other side's handshake without a time limit."""
+    import asyncio
+
+    from distributed.comm import connect
+
+    async def probe():
+        comm = await asyncio.wait_for(connect(uri, timeout=timeout), timeout)
+        await comm.close()
+
+    try:
+        asyncio.run(probe())
+    except (asyncio.TimeoutError, TimeoutError):
+        raise MachdynError(f"the dask scheduler at {uri} accepted the connection but did "
+                           f"not answer as a dask scheduler within {timeout:.3g} s") from None
+    except OSError as exc:
+        raise MachdynError(f"the dask scheduler at {uri} closed the connection during dask's "
+                           f"handshake ({exc}): is it a dask scheduler, of a version that "
+                           "speaks with this one?") from None
 
 
 class DaskExecutor:
@@ -62,21 +253,18 @@ class DaskExecutor:
 
     def __init__(self, client_or_address, *, timeout: float = CONNECT_TIMEOUT):
         self._cluster = None
+        self._client = None
+        self._owns_client = False
         if isinstance(client_or_address, str):
-            distributed = _distributed()
-            address = client_or_address.strip()
-            if not address:
-                raise MachdynError("the address of the dask scheduler is empty")
-            try:
-                self._client = distributed.Client(address, timeout=timeout,
-                                                  set_as_default=False)
-            except (OSError, TimeoutError, ValueError) as exc:
-                raise MachdynError(f"cannot connect to the dask scheduler at {address!r}: "
-                                   f"{exc}") from None
+            if not (isinstance(timeout, (int, float)) and math.isfinite(timeout)
+                    and timeout > 0):
+                raise MachdynError(f"the timeout to connect to a dask scheduler must be a "
+                                   f"number of seconds > 0, got {timeout!r}")
+            address = parse_address(client_or_address)
+            self._client = _connect(address, timeout)
             self._owns_client = True
         else:
             self._client = client_or_address
-            self._owns_client = False
 
     @classmethod
     def local(cls, n_workers: int = 2, **cluster_kwargs) -> DaskExecutor:
@@ -116,27 +304,34 @@ class DaskExecutor:
     @classmethod
     def from_spec(cls, spec: str, *, timeout: float = CONNECT_TIMEOUT) -> DaskExecutor:
         """The executor a command-line option names: ``local:N`` (a new local cluster of N
-        processes, :meth:`local`), ``local`` (one process per available core) or a
-        scheduler address (``tcp://host:8786``)."""
-        text = spec.strip()
+        processes, :meth:`local`; N at most the cores this process may use), ``local`` (one
+        process per available core) or a scheduler address (``tcp://host:8786``, see
+        :func:`parse_address`). Errors name ``--dask``."""
+        text = spec.strip() if isinstance(spec, str) else ""
+        if not text:
+            raise MachdynError(f"--dask {spec!r}: give local, local:N or the scheduler's "
+                               f"address, e.g. {_EXAMPLE}")
+        cores = available_cores()
         if text.lower() == "local":
-            try:
-                cores = len(os.sched_getaffinity(0))
-            except AttributeError:  # not on every platform
-                cores = os.cpu_count() or 1
             return cls.local(cores)
         if text.lower().startswith("local:"):
             count = text.split(":", 1)[1].strip()
-            try:
-                n = int(count)
-            except ValueError:
+            if not (count.isascii() and count.isdigit()):
                 raise MachdynError(f"--dask {spec!r}: the number of local workers must be "
-                                   f"an integer, got {count!r}") from None
+                                   f"a whole number 1-{cores}, got {count!r}")
+            n = int(count)
             if n < 1:
                 raise MachdynError(f"--dask {spec!r}: the number of local workers must be "
                                    f">= 1, got {n}")
+            if n > cores:
+                raise MachdynError(f"--dask {spec!r}: {n:,} local workers are more than the "
+                                   f"{cores} cores this process may use (each worker is a "
+                                   f"process); give local:{cores} or fewer, or local")
             return cls.local(n)
-        return cls(text, timeout=timeout)
+        try:
+            return cls(text, timeout=timeout)
+        except MachdynError as exc:
+            raise MachdynError(f"--dask: {exc}") from None
 
     @property
     def client(self):
@@ -210,6 +405,34 @@ class DaskExecutor:
         where = "local cluster" if self._cluster is not None else "scheduler"
         address = getattr(getattr(self._client, "scheduler", None), "address", "?")
         return f"DaskExecutor({where} {address})"
+
+
+def _connect(address: SchedulerAddress, timeout: float):
+    """A ``distributed.Client`` of the scheduler at ``address`` with at least one worker,
+    all within ``timeout`` seconds (:data:`CONNECT_TIMEOUT`)."""
+    distributed = _distributed()
+    start = time.monotonic()
+
+    def left() -> float:
+        return max(0.1, timeout - (time.monotonic() - start))
+
+    reached = _reach(address, timeout)
+    where = f"the dask scheduler at {address.uri}"
+    try:
+        client = _within(left() + 1.0, lambda: distributed.Client(
+            reached, timeout=left(), set_as_default=False),
+            f"cannot connect to {where}: it did not complete the connection")
+    except MachdynError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - dask raises many kinds; the address is at fault
+        raise MachdynError(f"cannot connect to {where}: {type(exc).__name__}: {exc}") from None
+    try:
+        client.wait_for_workers(1, timeout=left())
+    except Exception:  # noqa: BLE001 - dask's WorkerStartTimeoutError and others
+        client.close()
+        raise MachdynError(f"{where} has no workers (waited {timeout:.3g} s in all): start "
+                           f"some with 'dask worker {address.uri}'") from None
+    return client
 
 
 def _blas_threads() -> int:
