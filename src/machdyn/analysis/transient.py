@@ -273,10 +273,11 @@ def _tracked(red: Reduced) -> list[int]:
             if t is not None and np.any(red.moving_K[:, jj])]
 
 
-def _track_values(red: Reduced, profiles: dict, tt: np.ndarray) -> dict:
-    """The tracks' parameters at the nodes ``tt``: each axis's position (and the time)."""
+def _track_values(red: Reduced, profiles: dict, tt: np.ndarray, tracked) -> dict:
+    """The parameters of the ``tracked`` joints' tracks at the nodes ``tt``: each axis's
+    position (and the time)."""
     out = {None: tt}
-    for jj in _tracked(red):
+    for jj in tracked:
         a = red.tracks[jj].axis
         if a is not None and a not in out:
             out[a] = np.asarray(profiles[a].position(tt), float)
@@ -284,7 +285,7 @@ def _track_values(red: Reduced, profiles: dict, tt: np.ndarray) -> dict:
 
 
 def _node_matrices(red: Reduced, kfix: np.ndarray, tt: np.ndarray, values: dict,
-                   sl: slice):
+                   sl: slice, tracked=None):
     """Mass, damping and stiffness (n, r, r) and the drive and measurement rows (n, d, r)
     at the nodes ``tt[sl]``: mass, damping, rows and the fixed stiffness linear between
     samples, each tracked joint at its true place (``B(x)' K_j B(x)``, ``K_j`` linear)."""
@@ -293,11 +294,18 @@ def _node_matrices(red: Reduced, kfix: np.ndarray, tt: np.ndarray, values: dict,
     k1 = np.minimum(k + 1, red.times.size - 1)
     w3 = w[:, None, None]
 
-    def lin(arr):
-        return (1 - w3) * arr[k] + w3 * arr[k1]
+    one = k[0] == k[-1]  # the nodes within one sample interval (nearly always)
 
-    m, c, kk = lin(red.M), lin(red.C), lin(kfix)
-    for jj in _tracked(red):
+    def lin(arr):
+        if not one:
+            return (1 - w3) * arr[k] + w3 * arr[k1]
+        base, top = arr[k[0]], arr[k1[0]]
+        if np.array_equal(base, top):
+            return np.broadcast_to(base, (t.size,) + base.shape)
+        return base + w3 * (top - base)
+
+    m, c, kk = lin(red.M), lin(red.C), np.array(lin(kfix))
+    for jj in (_tracked(red) if tracked is None else tracked):
         tr = red.tracks[jj]
         b = tr.at(values[tr.axis][sl])                       # (n, 6, r)
         kj = lin(red.moving_K[:, jj])                        # (n, 6, 6)
@@ -319,6 +327,7 @@ def _integrate(red: Reduced, profiles: dict, axes, loops, masses, n_steps: int, 
     nd = len(loops)
     gains = _Gains.of(loops, masses, dt)
     kfix = _fixed_stiffness(red)
+    tracked = _tracked(red)
     x = np.concatenate([u, v, acc, [lp.state.z for lp in loops],
                         [lp.state.force for lp in loops]])
     su, sf = slice(0, 3 * r), slice(3 * r + nd, 3 * r + 2 * nd)
@@ -375,11 +384,11 @@ def _integrate(red: Reduced, profiles: dict, axes, loops, masses, n_steps: int, 
             refs[:, j] = np.asarray(prof.velocity(tt[:-1]), float)
             refs[:, nd + j] = np.asarray(prof.acceleration(tt[1:]), float)
         kj = min(ki + 1, times.size - 1)
-        values = _track_values(red, profiles, tt)
+        values = _track_values(red, profiles, tt, tracked)
         frozen = (kj == ki or all(np.array_equal(arr[ki], arr[kj]) for arr in (
             red.M, red.K, red.C, red.drive, red.measure, red.moving_B, red.moving_K))) and all(
             np.all(val == val[0]) for a, val in values.items() if a is not None) and (
-            not any(red.tracks[jj].axis is None for jj in _tracked(red)))
+            not any(red.tracks[jj].axis is None for jj in tracked))
         if frozen:
             full_a, mp_a = sample_map(ki)
             la_ = step_loads(mp_a, f_ext, refs)
@@ -392,7 +401,7 @@ def _integrate(red: Reduced, profiles: dict, axes, loops, masses, n_steps: int, 
                 store(i + 1, x)
         else:
             x = _moving_steps(red, kfix, x, n, tt, values, f_ext, refs, gains, dt, alpha,
-                              r, nd, store)
+                              r, nd, store, tracked)
         if progress and stop // 1000 > n // 1000:
             progress(stop, n_steps)
         n = stop
@@ -402,7 +411,7 @@ def _integrate(red: Reduced, profiles: dict, axes, loops, masses, n_steps: int, 
 
 
 def _moving_steps(red: Reduced, kfix, x, n: int, tt, values, f_ext, refs, g: _Gains,
-                  dt: float, alpha: float, r: int, nd: int, store):
+                  dt: float, alpha: float, r: int, nd: int, store, tracked):
     """Steps from node ``n`` over the nodes ``tt`` where the pose changes: HHT-alpha with
     the matrices of each node (:func:`_node_matrices`),
 
@@ -417,7 +426,7 @@ def _moving_steps(red: Reduced, kfix, x, n: int, tt, values, f_ext, refs, g: _Ga
     gesv = lapack.dgesv
     for lo in range(0, steps, NODE_CHUNK):
         hi = min(lo + NODE_CHUNK, steps)
-        m, c, kk, dr, ms = _node_matrices(red, kfix, tt, values, slice(lo, hi + 1))
+        m, c, kk, dr, ms = _node_matrices(red, kfix, tt, values, slice(lo, hi + 1), tracked)
         s_all = m + ca * c + cb * kk
         for j in range(hi - lo):
             u, v, a = x[:r], x[r:2 * r], x[2 * r:3 * r]
