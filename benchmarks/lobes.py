@@ -18,7 +18,7 @@ import time
 import numpy as np
 
 import machdyn
-from machdyn.analysis.chatter import Milling, dominant_modes
+from machdyn.analysis.chatter import Milling, dominant_modes, sdm_lobes
 from machdyn.analysis.lobes_map import LobeOptions, compute_lobes, lobes_map, pose_dynamics
 from machdyn.model.damping import Damping
 from machdyn.structure import prepare
@@ -56,8 +56,13 @@ def main() -> None:
     s = compute_lobes(dyn, MILL, speeds, method="sdm", steps_per_period=40)
     dt = time.perf_counter() - t
     d, r, _ = s.minimum
-    print(f"SDM, {speeds.size} speeds, m = 40, {n} dominant modes: {dt:.1f} s "
-          f"({speeds.size / dt:.1f} speeds/s); minimum {d * 1e3:.3f} mm at {r:.0f} rpm")
+    err = np.nanmax(np.abs(s.depth_error_m) / s.depth_m)
+    print(f"SDM, {speeds.size} speeds, m = 40 (and m = 80 for the error estimate), {n} "
+          f"dominant modes: {dt:.1f} s ({speeds.size / dt:.1f} speeds/s); minimum "
+          f"{d * 1e3:.3f} mm at {r:.0f} rpm; largest estimated error {100 * err:.1f} %")
+    t = time.perf_counter()
+    sdm_lobes(dominant_modes(dyn), MILL, speeds, steps_per_period=40, error_estimate=False)
+    print(f"SDM without the error estimate: {time.perf_counter() - t:.1f} s")
     poses = [{"X": x} for x in np.linspace(-0.8, 0.8, 41)]
     ref = None
     for jobs in (1, 2):

@@ -1097,6 +1097,44 @@ def _first_instability(dyn, milling, s, grid, steps, order, rtol, depth_max):
     return np.where(found, hi, np.inf), mu
 
 
+#: the error estimate follows the boundary to twice the steps in steps of this ratio
+FOLLOW_STEP = 1.05
+FOLLOW_MAX = 20
+
+
+def _follow_boundary(dyn, milling, s, depth, steps, order, rtol) -> np.ndarray:
+    """The boundary at ``steps`` next to ``depth`` (S,), the boundary at other steps: from
+    ``depth`` down (while unstable) or up (while stable) in steps of :data:`FOLLOW_STEP`
+    to the first change, then bisected to ``rtol``; the same crossing followed, for the
+    error estimate (NaN where ``depth`` is not finite or no change within
+    :data:`FOLLOW_MAX` steps)."""
+    out = np.full(s.size, np.nan)
+    idx = np.flatnonzero(np.isfinite(depth))
+    if not idx.size:
+        return out
+    a = depth[idx].copy()
+    up = np.abs(_batched_critical(dyn, milling, s[idx], a, steps, order)) < 1  # stable
+    lo = np.where(up, a, np.nan)
+    hi = np.where(up, np.nan, a)
+    todo = np.arange(idx.size)
+    for _ in range(FOLLOW_MAX):
+        if not todo.size:
+            break
+        a = np.where(up[todo], lo[todo] * FOLLOW_STEP, hi[todo] / FOLLOW_STEP)
+        stable = np.abs(_batched_critical(dyn, milling, s[idx[todo]], a, steps, order)) < 1
+        lo[todo] = np.where(stable, a, lo[todo])
+        hi[todo] = np.where(stable, hi[todo], a)
+        todo = todo[np.isnan(lo[todo]) | np.isnan(hi[todo])]
+    k = np.flatnonzero(np.isfinite(lo) & np.isfinite(hi))
+    while k.size and np.max((hi[k] - lo[k]) / hi[k]) > rtol:
+        mid = (lo[k] + hi[k]) / 2
+        bad = np.abs(_batched_critical(dyn, milling, s[idx[k]], mid, steps, order)) >= 1
+        hi[k] = np.where(bad, mid, hi[k])
+        lo[k] = np.where(bad, lo[k], mid)
+    out[idx[k]] = hi[k]
+    return out
+
+
 def sdm_lobes(dynamics: ModalDynamics, milling: Milling, rpm, *, steps_per_period: int = 40,
               order: SDMOrder = SDMOrder.ZEROTH, depth_max_m: float | None = None,
               scan: int = 48, rtol: float = 1e-4, error_estimate: bool = True) -> SDMLobes:
@@ -1117,9 +1155,9 @@ def sdm_lobes(dynamics: ModalDynamics, milling: Milling, rpm, *, steps_per_perio
     (narrower than a grid step and lying wholly on a rising or falling flank) can still
     be missed (docs/chatter.md).
 
-    ``error_estimate``: also the boundary at ``2 steps_per_period`` steps, for
-    :attr:`SDMLobes.depth_error_m` (about two to three times the work of the boundary
-    itself)."""
+    ``error_estimate``: also the boundary at ``2 steps_per_period`` steps next to this one
+    (the same crossing followed, :func:`_follow_boundary`), for
+    :attr:`SDMLobes.depth_error_m`."""
     _check_sdm(dynamics, steps_per_period, order)
     s = _rpm(rpm)
     if isinstance(scan, bool) or not isinstance(scan, (int, np.integer)) or scan < 2:
@@ -1139,8 +1177,7 @@ def sdm_lobes(dynamics: ModalDynamics, milling: Milling, rpm, *, steps_per_perio
                                    float(depth_max_m))
     err = np.full(s.size, np.nan)
     if error_estimate:
-        fine, _ = _first_instability(dynamics, milling, s, grid, 2 * m, order, rtol,
-                                     float(depth_max_m))
+        fine = _follow_boundary(dynamics, milling, s, depth, 2 * m, order, rtol)
         ok = np.isfinite(fine) & np.isfinite(depth)
         err[ok] = (depth[ok] - fine[ok]) * 4 / 3
     found = np.isfinite(depth)
