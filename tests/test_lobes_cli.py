@@ -254,3 +254,20 @@ def test_lobes_map_api_and_executor():
     assert best_speeds([1, 2, 3, 4], [5.0, 1.0, np.inf, 2.0]) == [(3.0, np.inf), (1.0, 5.0)]
     with pytest.raises(Exception, match="unknown point"):
         lobes_map(model, poses, mill, rpm, LobeOptions(point="nowhere"))
+
+
+def test_the_table_says_what_each_method_can_miss(capsys):
+    """The zero-order method in an interrupted cut warns that flip lobes can lie below its
+    lobes (on stderr, as every warning); in a slot of four teeth (constant directional
+    factors) it does not. The semi-discretisation prints its estimated discretisation
+    error (its steps against twice as many)."""
+    cut = ("--teeth", "4", "--diameter", "0.02", "--kt", "6e8", "--kn", "2e8")
+    code, text, err = run(capsys, "lobes", *cut, "--immersion", "0.1", "--up",
+                          "--modal", BENCH, "--rpm", "5000:20000:31")
+    assert code == 0 and "flip (period-doubling) lobes can lie below these lobes" in err
+    code, text, err = run(capsys, "lobes", *cut, "--immersion", "1", "--down",
+                          "--modal", BENCH, "--rpm", "5000:20000:31")
+    assert code == 0 and "flip" not in err
+    code, text, err = run(capsys, "lobes", *cut, "--immersion", "0.1", "--up", "--method",
+                          "sdm", "--modal", BENCH, "--rpm", "5000:20000:11")
+    assert code == 0 and "estimated discretisation error of the boundary (40 steps" in text

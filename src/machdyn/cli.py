@@ -14,7 +14,7 @@ import numpy as np
 
 from .errors import MachdynError
 from .examples import example_path
-from .model.limits import MAX_MAGNITUDE
+from .model.limits import MAX_FREQUENCY_HZ, MAX_MAGNITUDE
 
 # The library is imported where a command uses it, so that ``--help`` and a bad option cost
 # no more than argparse and numpy.
@@ -234,6 +234,13 @@ def operating_inputs(args):
     return Stiffness(args.stiffness), gravity, loads
 
 
+def check_force_point(model, args) -> None:
+    """``--at``, the point of ``--force``, names a point of ``model`` (checked whether or not
+    the joints depend on the load, so that a misspelt point is never ignored)."""
+    if args.force:
+        _check_point(model, args.at, "--at")
+
+
 def available_cores() -> int:
     """Cores this process may run on."""
     try:
@@ -401,6 +408,7 @@ def cmd_modes(args) -> int:
         raise UsageError("--zeta belongs with --damped (the undamped modes take no damping)")
     stiffness, gravity, loads = operating_inputs(args)
     model, _ = _model(args.model)
+    check_force_point(model, args)
     model = condensed(model, args)
     pose = parse_pose(args.pose, model)
     structure = prepare(model)
@@ -514,12 +522,27 @@ def cmd_frf(args) -> int:
         check_out(args.out)
     if not (args.fmax > 0 and np.isfinite(args.fmax)):
         raise UsageError(f"--fmax must be a frequency > 0 (Hz), got {args.fmax}")
+    if args.fmax > MAX_FREQUENCY_HZ:
+        raise UsageError(f"--fmax {args.fmax:g} Hz is beyond {MAX_FREQUENCY_HZ:g} Hz, the "
+                         "highest frequency machdyn computes a response to (far above the "
+                         "structural modes of any machine tool; docs/model-format.md, "
+                         "'Limits')")
     if not 1 <= args.lines <= 100_000:
         raise UsageError(f"--lines must be 1 ... 100000, got {args.lines}")
     dirs = [d.strip() for d in args.dir.split(",")]
-    for d in dirs:
+    for i, d in enumerate(dirs):
         if d not in ("x", "y", "z", "rx", "ry", "rz"):
             raise UsageError(f"--dir: {d!r} is not one of x, y, z, rx, ry, rz")
+        if d in dirs[:i]:
+            raise UsageError(f"--dir: {d!r} is given twice in {args.dir!r}")
+    response = args.response_at or args.at
+    if args.relative_to is not None and args.relative_to in (args.at, response):
+        same = "--at" if args.relative_to == args.at else "--response-at"
+        raise UsageError(f"--relative-to {args.relative_to!r} is the point of {same}: "
+                         "relative to itself every response is 0 "
+                         + ("(the force and its opposite cancel)" if same == "--at" else
+                            "(the point does not move against itself)")
+                         + "; give a second point, e.g. the workpiece's")
     model, _ = _model(args.model)
     damping = model_damping(model, args.zeta)
     structure = prepare(model)
@@ -563,6 +586,7 @@ def cmd_sweep(args) -> int:
     jobs = worker_count(args.jobs)
     stiffness, gravity, loads = operating_inputs(args)
     model, _ = _model(args.model)
+    check_force_point(model, args)
     model = condensed(model, args)
     axes = sweep_axes(args.axis or [], model)
     if not axes:
@@ -588,7 +612,7 @@ def cmd_sweep(args) -> int:
     kw = dict(n=args.n, stiffness=stiffness, loads=loads, gravity=gravity, jobs=jobs,
               compare_ideal=compare_ideal, point=args.point, damping=damping,
               basis=args.basis, basis_tol=args.basis_tol)
-    if args.dask:
+    if args.dask is not None:  # also --dask '' (an error, not the serial run)
         from .analysis.executors import DaskExecutor
 
         if args.jobs != 1:
@@ -1714,6 +1738,17 @@ def _print_lobes(lobes, title: str, milling) -> None:
     if lobes.method == "zoa":
         con.print(f"zero-order floor (lowest lobe minimum at any speed): "
                   f"{_mm(lobes.floor_m, ' mm')}")
+    err = np.asarray(lobes.depth_error_m, float)
+    ok = np.isfinite(err) & np.isfinite(lobes.depth_m) & (lobes.depth_m > 0)
+    if ok.any():
+        rel = np.where(ok, err / np.where(ok, lobes.depth_m, 1.0), np.nan)
+        k = int(np.nanargmax(rel))
+        con.print(f"estimated discretisation error of the boundary ({lobes.steps_per_period} "
+                  f"steps a period against twice as many): at most {100 * rel[k]:+.1f} % "
+                  f"({1e3 * err[k]:+.3g} mm at {lobes.rpm[k]:.0f} rpm; positive: the "
+                  "boundary above is that much too deep; --steps raises the resolution)")
+    if lobes.note:
+        warn(lobes.note)
 
 
 def _speed_ranges_text(ranges) -> str:
