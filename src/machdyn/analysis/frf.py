@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -336,11 +337,16 @@ def _direct_frf(system, outs, ins, f, damping, modes) -> FRF:
         w = 2 * np.pi * fj
         z = k - w * w * m + 1j * w * cc
         try:
-            if sparse:
-                x = spla.splu(sp.csc_matrix(z)).solve(si.astype(complex))
-            else:
-                x = la.lu_solve(la.lu_factor(z, check_finite=False), si, check_finite=False)
-        except (RuntimeError, la.LinAlgError, ValueError):
+            with warnings.catch_warnings():
+                # an exactly singular z: an undamped mode's own frequency (a sample the
+                # minimum search adds), where the response is infinite
+                warnings.simplefilter("error", la.LinAlgWarning)
+                if sparse:
+                    x = spla.splu(sp.csc_matrix(z)).solve(si.astype(complex))
+                else:
+                    x = la.lu_solve(la.lu_factor(z, check_finite=False), si,
+                                    check_finite=False)
+        except (RuntimeError, la.LinAlgError, la.LinAlgWarning, ValueError):
             x = np.full(si.shape, np.nan + 0j)
         h[:, :, j] = so.T @ x
     mf = None if modes is None else modes.frequency_hz.copy()
