@@ -275,6 +275,7 @@ def asm_text(body, cd_rotation=None):
     return out
 
 
+@pytest.mark.nastran
 def test_op4_text_with_asm(tmp_path, body):
     from pyNastran.op4.op4 import write_op4
 
@@ -310,6 +311,7 @@ def write_binary_op4(path, matrices):
     path.write_bytes(out)
 
 
+@pytest.mark.nastran
 def test_op4_binary_with_aset_bulk_mm(tmp_path, body):
     """Binary OP4 in mm-t-s, the DOF from ASET1/QSET1 cards in a bulk file given by name."""
     k, m = to_mm_t_s(body)
@@ -325,6 +327,7 @@ def test_op4_binary_with_aset_bulk_mm(tmp_path, body):
     assert_same_body(got, body, ids=GRIDS, sets=False)
 
 
+@pytest.mark.nastran
 def test_op4_through_a_manifest_with_dof_order(tmp_path, body):
     """Rows in any order, named one by one by dof_order ([id, component], 0: a mode)."""
     mine = [(g, c) for g in IDS for c in range(1, 7)] + [(s, 0) for s in SPOINTS]
@@ -383,6 +386,7 @@ def machdyn_labels(ids=GRIDS):
     return [(g, c) for g in ids for c in range(1, 7)] + [(s, 0) for s in SPOINTS]
 
 
+@pytest.mark.nastran
 @pytest.mark.parametrize("large,rtol", [("max", 1e-9), (False, 1e-9), ("D", 5e-8)])
 def test_punch_dmig(tmp_path, body, large, rtol):
     """Large fixed field and free field to 1e-9; Nastran's own 10-digit D format carries
@@ -400,6 +404,7 @@ def test_punch_dmig(tmp_path, body, large, rtol):
     assert got.mass == pytest.approx(body.mass, rel=1e-8)
 
 
+@pytest.mark.nastran
 def test_dmig_grids_from_the_asm_file_and_a_whole_input_deck(tmp_path, body):
     """DMIG in x.pch with the GRID cards in x.asm next to it; and DMIG inside a whole
     Nastran input file (executive and case control, BEGIN BULK)."""
@@ -425,6 +430,7 @@ def rotation(axis, angle):
     return np.eye(3) + np.sin(angle) * k + (1 - np.cos(angle)) * k @ k
 
 
+@pytest.mark.nastran
 def test_punch_dmig_grid_in_a_rotated_system(tmp_path, body):
     """A grid with CP = CD = a rotated CORD2R: its position and its DOF are in that system;
     machdyn brings both to the basic frame (a wrong rotation would cost rigid-body energy)."""
@@ -445,6 +451,7 @@ def test_punch_dmig_grid_in_a_rotated_system(tmp_path, body):
     np.testing.assert_allclose(got.K, body.K, atol=1e-7 * np.abs(body.K).max())
 
 
+@pytest.mark.nastran
 def test_dmig_through_a_manifest_mm_with_sets(tmp_path, body):
     """A DMIG punch without GRID cards; the manifest gives nodes (in its own order: the
     second grid first), units and sets."""
@@ -686,6 +693,7 @@ def _punch(tmp_path, body, k_cards=None, m_cards=None):
     return tmp_path / "se.pch"
 
 
+@pytest.mark.nastran
 def test_dmig_component_that_does_not_exist(tmp_path, body):
     labels = machdyn_labels()
     bad = dmig_cards("KAAX", body.K, labels, "D").replace(
@@ -693,6 +701,7 @@ def test_dmig_component_that_does_not_exist(tmp_path, body):
     fails(_punch(tmp_path, body, k_cards=bad), "se.pch", "component", "does not exist")
 
 
+@pytest.mark.nastran
 def test_dmig_grid_component_zero(tmp_path, body):
     labels = machdyn_labels()
     labels[5] = (10, 0)  # grid 10 "component 0"
@@ -700,6 +709,7 @@ def test_dmig_grid_component_zero(tmp_path, body):
           "se.pch", "point 10 has component 0")
 
 
+@pytest.mark.nastran
 def test_dmig_grid_without_its_rotations(tmp_path, body):
     keep = np.r_[0:9, 12:16]  # grid 5000 without components 4-6
     k, m = np.zeros_like(body.K), np.zeros_like(body.M)
@@ -711,12 +721,14 @@ def test_dmig_grid_without_its_rotations(tmp_path, body):
     fails(path, "se.pch", "grid 5000 has components 1, 2, 3", "all of 1-6")
 
 
+@pytest.mark.nastran
 def test_dmig_matrix_missing(tmp_path, body):
     labels = machdyn_labels()
     path = _punch(tmp_path, body, m_cards=dmig_cards("MXX", body.M, labels, False))
     fails(path, "se.pch", "no mass matrix named MAAX or MAA or MAX", "KAAX, MXX")
 
 
+@pytest.mark.nastran
 def test_dmig_mirror_entries_disagree(tmp_path, body):
     labels = machdyn_labels()
     extra = f"DMIG,KAAX,{GRIDS[0]},1,,{GRIDS[1]},2,{body.K[0, 7] + 1e3!r}\n"  # the mirror
@@ -725,6 +737,7 @@ def test_dmig_mirror_entries_disagree(tmp_path, body):
           "(10, 1)")
 
 
+@pytest.mark.nastran
 def test_dmig_with_a_grid_not_in_the_manifest(tmp_path, body):
     labels = machdyn_labels(IDS)
     (tmp_path / "m.pch").write_text(dmig_cards("KAAX", body.K, labels, False)
@@ -742,6 +755,7 @@ def test_dmig_with_a_grid_not_in_the_manifest(tmp_path, body):
     fails(tmp_path / "body.yaml", "component 4", "dofs_per_node is 3")
 
 
+@pytest.mark.nastran
 def test_dmig_without_grid_cards(tmp_path, body):
     labels = machdyn_labels()
     (tmp_path / "se.pch").write_text(dmig_cards("KAAX", body.K, labels, False)
@@ -749,11 +763,13 @@ def test_dmig_without_grid_cards(tmp_path, body):
     fails(tmp_path / "se.pch", "se.pch", "grid 10 has no GRID card")
 
 
+@pytest.mark.nastran
 def test_op4_without_bulk_data(tmp_path, body):
     write_binary_op4(tmp_path / "x.op4", {"KAA": (6, body.K), "MAA": (6, body.M)})
     fails(tmp_path / "x.op4", "x.op4", "not which DOF each row is")
 
 
+@pytest.mark.nastran
 def test_op4_rows_do_not_match_the_aset(tmp_path, body):
     write_binary_op4(tmp_path / "x.op4", {"KAA": (6, body.K[:15, :15]),
                                           "MAA": (6, body.M[:15, :15])})
