@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -45,7 +45,9 @@ __all__ = [
     "from_properties",
     "hollow_box",
     "material",
+    "MixtureError",
     "mixture",
+    "mixtures",
     "polygon",
     "rectangle",
     "torsion_constant",
@@ -278,6 +280,70 @@ def mixture(parts: Sequence[tuple[Material, float]]) -> Material:
         G=math.fsum(vf * m.G for m, vf in parts),
         density=math.fsum(vf * m.density for m, vf in parts),
     )
+
+
+class MixtureError(ValueError):
+    """A mixture that :func:`mixtures` cannot mix: ``name`` is the mixture, ``part`` the
+    index of the offending part (None for the mixture as a whole)."""
+
+    def __init__(self, message: str, name: str, part: int | None = None):
+        super().__init__(message)
+        self.message = message
+        self.name = name
+        self.part = part
+
+
+def mixtures(materials: Mapping[str, Material],
+             recipes: Mapping[str, Sequence[tuple[str, float]]]) -> dict[str, Material]:
+    """Every material by name: ``materials`` as given and each mixture of ``recipes``
+    (``name -> [(part name, volume fraction), ...]``, a part a material or another mixture)
+    mixed by :func:`mixture`; ``materials`` first, then ``recipes``, each in its order.
+
+    Each mixture is mixed once, after its parts, by a walk with a stack of its own, not by
+    recursion: a chain of mixtures (a mixture of a mixture of ...) of any length, and
+    mixtures that share parts, take time in proportion to the number of parts (a recursive
+    resolution ran out of stack on a long chain and mixed a shared part once per path to it,
+    2^n times for n mixtures of the one before, twice each).
+
+    Raises
+    ------
+    MixtureError
+        For a part that names no material or mixture, a mixture that contains itself
+        (directly or through others), or fractions that :func:`mixture` refuses.
+    """
+    out: dict[str, Material] = dict(materials)
+    state: dict[str, int] = {}  # 1: being mixed (its parts are on the stack), 2: mixed
+    for root in recipes:
+        if root in out:
+            continue
+        stack = [(root, 0)]
+        state[root] = 1
+        while stack:
+            name, i = stack[-1]
+            parts = recipes[name]
+            if i < len(parts):
+                stack[-1] = (name, i + 1)
+                part = parts[i][0]
+                if part in out:
+                    continue
+                if part not in recipes:
+                    known = sorted(set(materials) | set(recipes))
+                    raise MixtureError(f"unknown material {part!r}; known: {known}", name, i)
+                if state.get(part) == 1:
+                    raise MixtureError("a mixture cannot contain itself"
+                                       + ("" if part == name else
+                                          f" (through {part!r}, which contains {name!r})"),
+                                       name, i)
+                state[part] = 1
+                stack.append((part, 0))
+                continue
+            try:
+                out[name] = mixture([(out[p], f) for p, f in parts])
+            except ValueError as exc:
+                raise MixtureError(str(exc), name) from None
+            state[name] = 2
+            stack.pop()
+    return {**dict(materials), **{n: out[n] for n in recipes}}
 
 
 # ---------------------------------------------------------------------------------------------

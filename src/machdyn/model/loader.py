@@ -348,22 +348,7 @@ def _explain(err: dict) -> str:
 
 
 # ---------------------------------------------------------------- conversion
-def _material(name: str, spec, specs: dict, stack=()) -> sec.Material:
-    if isinstance(spec, s.MixtureSpec):
-        parts = []
-        for i, part in enumerate(spec.mixture):
-            if part.material not in specs:
-                raise ModelError(f"unknown material {part.material!r}; known: {sorted(specs)}",
-                                 ("materials", name, "mixture", i, "material"))
-            if part.material in stack + (name,):
-                raise ModelError("a mixture cannot contain itself",
-                                 ("materials", name, "mixture", i, "material"))
-            parts.append((_material(part.material, specs[part.material], specs,
-                                    stack + (name,)), part.fraction))
-        try:
-            return sec.mixture(parts)
-        except ValueError as exc:
-            raise ModelError(str(exc), ("materials", name, "mixture")) from exc
+def _material(name: str, spec) -> sec.Material:
     if (spec.nu is None) == (spec.G is None):
         raise ModelError("give exactly one of nu (Poisson ratio) or G (shear modulus, Pa)",
                          ("materials", name))
@@ -473,8 +458,17 @@ def _inertia(v) -> tuple:
 
 
 def built_materials(spec: s.ModelSpec) -> dict[str, sec.Material]:
-    """The file's materials by name (mixtures mixed)."""
-    return {n: _material(n, m, spec.materials) for n, m in spec.materials.items()}
+    """The file's materials by name (mixtures mixed by :func:`sections.mixtures`, without
+    recursion)."""
+    recipes = {n: [(p.material, p.fraction) for p in m.mixture]
+               for n, m in spec.materials.items() if isinstance(m, s.MixtureSpec)}
+    plain = {n: _material(n, m) for n, m in spec.materials.items() if n not in recipes}
+    try:
+        mixed = sec.mixtures(plain, recipes)
+    except sec.MixtureError as exc:
+        at = () if exc.part is None else (exc.part, "material")
+        raise ModelError(exc.message, ("materials", exc.name, "mixture") + at) from None
+    return {n: mixed[n] for n in spec.materials}
 
 
 def build(spec: s.ModelSpec, source: str = "<python>", lines: dict | None = None) -> Model:
