@@ -39,10 +39,11 @@ FORMAT = "machdyn-reduced-1"
 MANIFEST_NAMES = ("body.yaml", "body.yml", "body.json")
 # Limits of the reader (docs/model-format.md, "Limits"), checked before the work they bound.
 #: Largest reduced body read (DOF). The matrices are dense and every check of a body solves
-#: their eigenvalues, O(n^3): a body at the limit loads and is checked in seconds
-#: (``python benchmarks/bad_input.py``), and the file's size fields are compared with it
-#: before a matrix is allocated.
-MAX_DOF = 3_000
+#: their eigenvalues, O(n^3): a body at the limit loads and is checked in about 3 s, and
+#: ``machdyn check`` of a machine holding it takes about 4 s (``python
+#: benchmarks/bad_input.py``, 2 cores; 3,000 DOF took 13 s to load). The file's size fields
+#: are compared with it before a matrix is allocated.
+MAX_DOF = 2_000
 #: Largest manifest (bytes), deepest nesting of its lists and mappings, and most values in
 #: it once YAML aliases are expanded (a manifest needs a few hundred, a depth of 4).
 MAX_MANIFEST_BYTES = 10_000_000
