@@ -1878,7 +1878,7 @@ def _parser() -> argparse.ArgumentParser:
                    help="a second point: responses relative to it, forces equal and "
                         "opposite on it (tool against workpiece)")
     f.add_argument("--fmax", type=float, default=512.0, help="highest frequency (Hz), "
-                                                              "default 512")
+                                                              "default 512, at most 1e6")
     f.add_argument("--lines", type=int, default=1024, help="spectral lines (default 1024)")
     _zeta_option(f)
     f.add_argument("--modes", type=int, default=40,
