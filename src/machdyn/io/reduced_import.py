@@ -31,6 +31,7 @@ from ..errors import ModelError
 from ..model.limits import MAX_MAGNITUDE, MIN_MAGNITUDE
 from ..reduced import MASS_TOLERANCE, SYMMETRY_TOLERANCE, ReducedBody, check_reduced
 from . import nastran
+from .bounded_yaml import PARSER, BoundedComposer, Refused, init_loader
 from .nastran import Labelled
 
 #: The ``format`` of a bundle manifest this reader understands.
@@ -199,87 +200,30 @@ def rigid_properties(nodes: np.ndarray, dofs_per_node: int, M: np.ndarray):
 
 
 # ------------------------------------------------------------------ manifest (YAML/JSON)
-class _Refused(Exception):
-    """Well-formed YAML that the manifest reader will not read; ``mark`` is where."""
-
-    def __init__(self, message: str, mark):
-        super().__init__(message)
-        self.message = message
-        self.mark = mark
-
-
-try:  # libyaml scans and parses in C; composing stays in Python (below), with the limits
-    from yaml.cyaml import CParser as _CParser
-except ImportError:  # pragma: no cover - PyYAML without libyaml
-    _CParser = None
-_PARSER = ((_CParser,) if _CParser is not None
-           else (yaml.reader.Reader, yaml.scanner.Scanner, yaml.parser.Parser))
+_Refused = Refused  # well-formed YAML that the manifest reader will not read
 #: an integer that YAML 1.1 would read as octal (010 is 8) or base 60 (1:30 is 90)
 _NOT_DECIMAL = re.compile(r"^[-+]?(?:0[0-9_]+|[0-9][0-9_]*(?::[0-5]?[0-9])+)$")
 
 
-class _ManifestLoader(yaml.composer.Composer, *_PARSER, yaml.constructor.SafeConstructor,
+class _ManifestLoader(BoundedComposer, *PARSER, yaml.constructor.SafeConstructor,
                       yaml.resolver.Resolver):
     """PyYAML's safe loader with the manifest's limits: nesting depth and the number of
     values once aliases are expanded are counted while composing, before anything is
-    built or walked; an alias inside its own anchor and an integer YAML 1.1 would read as
-    octal or base 60 are refused."""
+    built or walked (:mod:`machdyn.io.bounded_yaml`); an alias inside its own anchor and an
+    integer YAML 1.1 would read as octal or base 60 are refused."""
+
+    max_depth = MAX_MANIFEST_DEPTH
+    max_values = MAX_MANIFEST_VALUES
 
     def __init__(self, stream):
-        if _CParser is not None:
-            _CParser.__init__(self, stream)
-        else:  # pragma: no cover
-            yaml.reader.Reader.__init__(self, stream)
-            yaml.scanner.Scanner.__init__(self)
-            yaml.parser.Parser.__init__(self)
-        yaml.composer.Composer.__init__(self)
-        yaml.constructor.SafeConstructor.__init__(self)
-        yaml.resolver.Resolver.__init__(self)
-        self._depth = 0
-        self._total = 0
-        self._sizes: dict[int, tuple[int, int]] = {}  # id(node) -> (values, height)
+        init_loader(self, stream)
 
-    def _count(self, n: int, mark) -> None:
-        self._total += n
-        if self._total > MAX_MANIFEST_VALUES:
-            raise _Refused(f"more than {MAX_MANIFEST_VALUES:,} values once aliases (*name) "
-                           f"are expanded, the limit for a manifest ({_LIMITS})", mark)
+    def too_deep(self) -> str:
+        return _too_deep()
 
-    def compose_node(self, parent, index):
-        mark = self.peek_event().start_mark
-        if self.check_event(yaml.AliasEvent):
-            node = super().compose_node(parent, index)
-            size = self._sizes.get(id(node))
-            if size is None:
-                raise _Refused("an alias refers to a list or mapping that contains it (a "
-                               "structure without end)", mark)
-            if self._depth + size[1] > MAX_MANIFEST_DEPTH:
-                raise _Refused(_too_deep(), mark)
-            self._count(size[0], mark)
-            return node
-        if self._depth >= MAX_MANIFEST_DEPTH:
-            raise _Refused(_too_deep(), mark)
-        self._count(1, mark)
-        self._depth += 1
-        try:
-            node = super().compose_node(parent, index)
-        finally:
-            self._depth -= 1
-        if isinstance(node, yaml.ScalarNode):
-            size = (1, 1)
-        else:
-            kids = (node.value if isinstance(node, yaml.SequenceNode)
-                    else [x for pair in node.value for x in pair])
-            below = [self._sizes[id(k)] for k in kids]
-            size = (1 + sum(n for n, _ in below), 1 + max((h for _, h in below), default=0))
-        self._sizes[id(node)] = size
-        return node
-
-    def flatten_mapping(self, node):  # merge keys (<<) copy values: count them too
-        before = {id(k) for k, _ in node.value}
-        super().flatten_mapping(node)
-        self._count(sum(self._sizes.get(id(k), (1, 1))[0] + self._sizes.get(id(v), (1, 1))[0]
-                        for k, v in node.value if id(k) not in before), node.start_mark)
+    def too_big(self) -> str:
+        return (f"more than {MAX_MANIFEST_VALUES:,} values once aliases (*name) are "
+                f"expanded, the limit for a manifest ({_LIMITS})")
 
     def construct_yaml_int(self, node):
         value = self.construct_scalar(node)

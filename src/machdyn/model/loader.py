@@ -18,6 +18,7 @@ from pydantic import BaseModel, Tag, ValidationError
 
 from .. import sections as sec
 from ..errors import MachdynError, ModelError
+from ..io.bounded_yaml import LIBYAML, PARSER, BoundedComposer, Refused, init_loader
 from ..io.inputs import InputFileError, read_bytes
 from ..joints.linear import ConstantScrew, LinearLaw
 from ..kinematics import frame_along
@@ -69,13 +70,12 @@ MAX_MESSAGES = 20
 _LIMITS = "see 'Limits' in docs/model-format.md"
 
 
-class _Refused(Exception):
-    """The YAML text is well formed but machdyn will not read it; ``mark`` is where."""
+_Refused = Refused  # well-formed YAML that machdyn will not read, at its mark
 
-    def __init__(self, message: str, mark):
-        super().__init__(message)
-        self.message = message
-        self.mark = mark
+
+def _too_deep() -> str:
+    return f"lists and mappings are nested deeper than {MAX_DEPTH} levels, the limit " \
+           f"({_LIMITS})"
 
 
 # ---------------------------------------------------------------- YAML with line numbers
@@ -90,81 +90,22 @@ _FLOAT = re.compile(r"""^(?:[-+]?[0-9][0-9_]*\.[0-9_]*(?:[eE][-+]?[0-9]+)?
                         |\.(?:nan|NaN|NAN))$""", re.X)
 
 
-try:  # libyaml scans and parses in C, six times faster; composing stays in Python (below)
-    from yaml.cyaml import CParser as _CParser
-except ImportError:  # pragma: no cover - PyYAML without libyaml
-    _CParser = None
-_PARSER = ((_CParser,) if _CParser is not None
-           else (yaml.reader.Reader, yaml.scanner.Scanner, yaml.parser.Parser))
-
-
-class _Loader(yaml.composer.Composer, *_PARSER, yaml.constructor.SafeConstructor,
+class _Loader(BoundedComposer, *PARSER, yaml.constructor.SafeConstructor,
               yaml.resolver.Resolver):
     """YAML 1.2 booleans and numbers, with limits.
 
     Only true/false are booleans: axis names Y and N, and the key ``on``, stay text. Floats
     may be written without a dot (``2e8``). ``010`` is refused instead of read as octal 8 and
     ``1:30`` stays text instead of 90. Nesting depth and the size after expanding aliases
-    are counted while composing, before anything is expanded; an alias inside its own anchor
-    is refused.
+    are counted while composing, before anything is expanded (:mod:`machdyn.io.bounded_yaml`);
+    an alias inside its own anchor is refused.
     """
 
+    max_depth = MAX_DEPTH
+    max_values = MAX_NODES
+
     def __init__(self, stream):
-        if _CParser is not None:
-            _CParser.__init__(self, stream)
-        else:  # pragma: no cover
-            yaml.reader.Reader.__init__(self, stream)
-            yaml.scanner.Scanner.__init__(self)
-            yaml.parser.Parser.__init__(self)
-        yaml.composer.Composer.__init__(self)
-        yaml.constructor.SafeConstructor.__init__(self)
-        yaml.resolver.Resolver.__init__(self)
-        self._depth = 0
-        #: values of the document so far, aliases and merge keys expanded
-        self._total = 0
-        #: id(node) -> (values in it once aliases are expanded, its height)
-        self._sizes: dict[int, tuple[int, int]] = {}
-
-    def _count(self, n: int, mark) -> None:
-        self._total += n
-        if self._total > MAX_NODES:
-            raise _Refused(self._too_big(), mark)
-
-    def compose_node(self, parent, index):
-        mark = self.peek_event().start_mark
-        if self.check_event(yaml.AliasEvent):
-            node = super().compose_node(parent, index)
-            size = self._sizes.get(id(node))
-            if size is None:
-                raise _Refused("an alias refers to a list or mapping that contains it (a "
-                               "structure without end)", mark)
-            if self._depth + size[1] > MAX_DEPTH:
-                raise _Refused(self._too_deep(), mark)
-            self._count(size[0], mark)
-            return node
-        if self._depth >= MAX_DEPTH:
-            raise _Refused(self._too_deep(), mark)
-        self._count(1, mark)
-        self._depth += 1
-        try:
-            node = super().compose_node(parent, index)
-        finally:
-            self._depth -= 1
-        if isinstance(node, yaml.ScalarNode):
-            size = (1, 1)
-        else:
-            kids = (node.value if isinstance(node, yaml.SequenceNode)
-                    else [x for pair in node.value for x in pair])
-            below = [self._sizes[id(k)] for k in kids]
-            size = (1 + sum(n for n, _ in below), 1 + max((h for _, h in below), default=0))
-        self._sizes[id(node)] = size
-        return node
-
-    def flatten_mapping(self, node):
-        before = {id(k) for k, _ in node.value}
-        super().flatten_mapping(node)
-        self._count(sum(self._sizes.get(id(k), (1, 1))[0] + self._sizes.get(id(v), (1, 1))[0]
-                        for k, v in node.value if id(k) not in before), node.start_mark)
+        init_loader(self, stream)
 
     def construct_object(self, node, deep=False):
         try:
@@ -189,13 +130,10 @@ class _Loader(yaml.composer.Composer, *_PARSER, yaml.constructor.SafeConstructor
             raise _Refused(f"{value[:30]}{'...' if len(value) > 30 else ''} is not an "
                            "integer machdyn can read", node.start_mark) from None
 
-    @staticmethod
-    def _too_deep() -> str:
-        return f"lists and mappings are nested deeper than {MAX_DEPTH} levels, the limit " \
-               f"({_LIMITS})"
+    def too_deep(self) -> str:
+        return _too_deep()
 
-    @staticmethod
-    def _too_big() -> str:
+    def too_big(self) -> str:
         return f"more than {MAX_NODES:,} values once aliases (*name) and merge keys (<<) " \
                f"are expanded, the limit ({_LIMITS})"
 
@@ -972,7 +910,7 @@ def _yaml(text: str, source: str, mapping: str = "a model file must be a mapping
         raise ModelFileError(f"{where(exc.mark)}: {exc.message}") from None
     except yaml.reader.ReaderError as exc:  # libyaml counts UTF-8 bytes, PyYAML characters
         before = (text.encode("utf-8")[:max(exc.position, 0)].decode("utf-8", "replace")
-                  if _CParser is not None else text[:max(exc.position, 0)])
+                  if LIBYAML else text[:max(exc.position, 0)])
         line = before.count("\n") + 1
         raise ModelFileError(f"{source}:{line}: not valid YAML: the character "
                              f"U+{exc.character:04X} is not allowed in YAML text") from None
@@ -980,7 +918,7 @@ def _yaml(text: str, source: str, mapping: str = "a model file must be a mapping
         mark = getattr(exc, "problem_mark", None)
         problem = getattr(exc, "problem", None) or str(exc)
         if "maximum nesting depth" in problem:  # libyaml's own limit (1000) came first
-            raise ModelFileError(f"{where(mark)}: {_Loader._too_deep()}") from None
+            raise ModelFileError(f"{where(mark)}: {_too_deep()}") from None
         raise ModelFileError(f"{where(mark)}: not valid YAML: {problem}") from None
     if not isinstance(data, dict):
         raise ModelFileError(f"{source}:1: {mapping}")
