@@ -24,7 +24,7 @@ from machdyn import fe
 from machdyn.analysis.sweep import elastic_modes, pose_system
 from machdyn.fe.coupling import couple
 from machdyn.model.loader import built_materials, parse, solid_inputs
-from machdyn.structure import prepare
+from machdyn.preparation import prepare
 
 EXAMPLE = "column_modalbody"
 N_FREQ = 12

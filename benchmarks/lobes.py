@@ -21,7 +21,7 @@ import machdyn
 from machdyn.analysis.chatter import Milling, dominant_modes, sdm_lobes
 from machdyn.analysis.lobes_map import LobeOptions, compute_lobes, lobes_map, pose_dynamics
 from machdyn.model.damping import Damping
-from machdyn.structure import prepare
+from machdyn.preparation import prepare
 
 REPEAT = 5
 MILL = Milling(4, 0.05, 7e8, 2.1e8, 0.5, True)

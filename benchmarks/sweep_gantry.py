@@ -19,7 +19,7 @@ from threadpoolctl import threadpool_limits
 import machdyn
 from machdyn.analysis.operating import Stiffness
 from machdyn.analysis.sweep import TRACK_MARGIN, grid, pose_system, sweep
-from machdyn.structure import prepare
+from machdyn.preparation import prepare
 
 REPEAT = 25
 CASES = (

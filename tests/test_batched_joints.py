@@ -13,7 +13,7 @@ from test_rotary import ROTOR
 import machdyn
 from machdyn.analysis.operating import operating_point
 from machdyn.placement import place
-from machdyn.structure import prepare
+from machdyn.preparation import prepare
 from machdyn.system import JointBlocks, add_joints, evaluate_laws, joint_triplets
 
 

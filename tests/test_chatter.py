@@ -843,8 +843,7 @@ def _uff_frf(dirs=("x", "y"), lines=400):
 def test_read_uff58_round_trip(tmp_path):
     """machdyn's own UFF 58 writer, read back: the four receptances, and the lobes equal
     those of the modal model on the same lines."""
-    from machdyn.analysis.chatter import read_uff58
-    from machdyn.io.uff import write_uff
+    from machdyn.io.uff import read_uff58, write_uff
 
     dyn, res = _uff_frf()
     path = write_uff(tmp_path / "tcp.uff", res)
@@ -862,8 +861,7 @@ def test_read_uff58_accelerance_and_signs(tmp_path):
     """Accelerance (ordinate type 12) becomes receptance, a -X direction flips the sign."""
     import pyuff
 
-    from machdyn.analysis.chatter import read_uff58
-    from machdyn.io.uff import node_numbers, records
+    from machdyn.io.uff import node_numbers, read_uff58, records
 
     _, res = _uff_frf()
     recs = records(res, node_numbers(["tcp"]))
@@ -880,8 +878,7 @@ def test_read_uff58_accelerance_and_signs(tmp_path):
 
 
 def test_read_uff58_errors(tmp_path):
-    from machdyn.analysis.chatter import read_uff58
-    from machdyn.io.uff import write_uff
+    from machdyn.io.uff import read_uff58, write_uff
 
     _, only_x = _uff_frf(("x",))
     path = write_uff(tmp_path / "x.uff", only_x)

@@ -94,7 +94,7 @@ def test_symmetric_modal_tool(capsys):
 def test_measured_frf_from_machdyn_frf(capsys, tmp_path):
     """``machdyn frf --out`` writes frf.uff (x, y, z); ``lobes --uff`` reads its xx, xy,
     yx, yy and gives the ZOA lobes of that FRF."""
-    from machdyn.analysis.chatter import read_uff58
+    from machdyn.io.uff import read_uff58
 
     code, _, err = run(capsys, "frf", "--pose", "X=0.4", "--fmax", "400", "--lines", "800",
                        "--out", tmp_path / "frf")
@@ -115,7 +115,7 @@ def test_gantry_at_a_pose(capsys, tmp_path):
     from machdyn import example_path, load
     from machdyn.analysis.lobes_map import LobeOptions, compute_lobes, pose_dynamics
     from machdyn.model.damping import Damping
-    from machdyn.structure import prepare
+    from machdyn.preparation import prepare
 
     code, text, err = run(capsys, "lobes", *GANTRY_CUT, "--pose", "X=0.4", "--rpm",
                           "300:3000:55", "--json")

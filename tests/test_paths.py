@@ -98,7 +98,8 @@ def test_solver_choice_follows_size_and_fill():
     import sys
     from pathlib import Path
 
-    from machdyn.structure import DENSE_FILL, DENSE_SMALL, dense_enough, prepare
+    from machdyn.preparation import prepare
+    from machdyn.structure import DENSE_FILL, DENSE_SMALL, dense_enough
 
     for name in ("gantry_zhang2015", "column_modalbody", "travelling_column_schneider2017"):
         assert prepare(machdyn.load(machdyn.example_path(name))).dense, name
@@ -120,7 +121,7 @@ def test_static_factorisation_reused_by_the_modes_only_where_it_is_the_same_matr
     from pathlib import Path
 
     from machdyn.analysis.operating import linearised
-    from machdyn.structure import prepare
+    from machdyn.preparation import prepare
 
     sys.path.insert(0, str(Path(__file__).parents[1] / "benchmarks"))
     from grid_model import grid_with_head

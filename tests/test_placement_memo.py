@@ -16,7 +16,7 @@ from machdyn import memo as memo_module
 from machdyn.analysis.sweep import grid, sweep
 from machdyn.joints.linear import ConstantScrew, LinearLaw
 from machdyn.placement import place
-from machdyn.structure import prepare
+from machdyn.preparation import prepare
 
 
 def same(a, b) -> bool:

@@ -30,7 +30,7 @@ _LAZY = {
         "FixedJoint", "Ground", "LinearGuide", "LinearMotor", "Model", "Point", "RigidBody",
         "RotaryBearing", "SpringJoint")},
     "load": "model.loader", "loads": "model.loader",
-    "place": "placement", "prepare": "structure", "assemble": "system",
+    "place": "placement", "prepare": "preparation", "assemble": "system",
 }
 
 
@@ -69,7 +69,7 @@ def modes_at(model, pose: dict[str, float] | None = None, n: int = 10, stiffness
     from .analysis.modal import modal
     from .analysis.operating import Stiffness, system_at
     from .placement import place
-    from .structure import prepare
+    from .preparation import prepare
 
     structure = prepare(model)
     stiffness = Stiffness.LOAD if stiffness is None else stiffness

@@ -39,7 +39,7 @@ def place(*args, **kw):
 
 
 def prepare(*args, **kw):
-    from .structure import prepare as _prepare
+    from .preparation import prepare as _prepare
 
     return _prepare(*args, **kw)
 

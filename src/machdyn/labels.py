@@ -8,7 +8,7 @@ import numpy as np
 
 from .bodies import BeamPart
 from .elements.rigid import offset_transform
-from .structure import Structure
+from .structure import Structure, attachment_sides
 
 _ROT = ("roll", "pitch", "yaw")  # about X, Y, Z
 
@@ -200,9 +200,7 @@ def describe_free_motions(structure: Structure, null: np.ndarray, names: list[st
     the machine frame (``frames``: the bodies' frames at the pose; the rigid coordinates
     are in each body's own axes).
     """
-    from .mechanism import length_scale
-
-    ell = length_scale(structure)
+    ell = structure.length_scale
     sentences: list[str] = []
     rest = null
     n = len(names)
@@ -269,8 +267,6 @@ def describe_free_motions(structure: Structure, null: np.ndarray, names: list[st
 
 def _groups(structure: Structure, bodies: list[str]) -> list[list[str]]:
     """``bodies`` split into groups connected by joints (in model order)."""
-    from .structure import attachment_sides
-
     links: dict[str, set[str]] = {b: set() for b in bodies}
     sides: dict[str, set[str]] = {}
     for key, body, _, _ in attachment_sides(structure.model):

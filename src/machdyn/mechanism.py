@@ -20,6 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .labels import describe_free_motions
+
 #: A joint holds a direction whose stiffness exceeds this fraction of its own largest.
 JOINT_RANK = 1e-13
 #: Singular values of the (row-normalised) constraint matrix below this are free motions.
@@ -175,8 +177,6 @@ def free_motions(system, tangents=None) -> FreeMotions:
     gram = q.T @ (m @ q)
     lam, vec = np.linalg.eigh(0.5 * (gram + gram.T))
     basis = q @ (vec / np.sqrt(np.clip(lam, np.finfo(float).tiny, None)))
-    from .labels import describe_free_motions
-
     frames = getattr(system.placement, "frames", None)
     return FreeMotions(basis, massless, tuple(describe_free_motions(st, null, names, m, r,
                                                                     frames)))

@@ -61,7 +61,8 @@ def substructure(model: Model, bodies, n_modes: int = DEFAULT_MODES,
     """``model`` with ``bodies`` (names) condensed into one modal body ``name`` (see the
     module notes)."""
     from .placement import place
-    from .structure import attachment_sides, axis_chain, prepare
+    from .preparation import prepare
+    from .structure import attachment_sides, axis_chain
     from .system import assemble
 
     if int(n_modes) < 0:

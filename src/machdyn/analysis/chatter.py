@@ -1359,11 +1359,3 @@ def dominant_modes(dynamics: ModalDynamics, rtol: float = 0.02) -> ModalDynamics
     keep = peak >= rtol * peak.max()
     return ModalDynamics(dynamics.frequency_hz[keep], dynamics.damping_ratio[keep],
                          dynamics.shapes[:, keep], dynamics.directions)
-
-
-def read_uff58(path, option: str | None = None) -> FRFDynamics:
-    """Moved to :func:`machdyn.io.uff.read_uff58` (analyses do not read files); kept here
-    for callers of the old place."""
-    from ..io.uff import read_uff58 as _read_uff58
-
-    return _read_uff58(path, option)

@@ -12,7 +12,8 @@ import itertools
 from ..errors import MachdynError
 from ..model.core import Model
 from ..placement import place
-from ..structure import Structure, prepare
+from ..preparation import prepare
+from ..structure import Structure
 from ..system import assemble
 
 #: At most this many poses: every combination of the axes' ends (2**6 = 64 for six axes);

@@ -185,7 +185,7 @@ def pose_lobes(model, poses: list[dict[str, float]], milling: Milling, rpm,
                options: LobeOptions) -> list[Lobes]:
     """The work unit: the lobes at every pose of ``poses``, in order (pure: it prepares
     its own structure; small dense systems on one BLAS thread)."""
-    from ..structure import prepare
+    from ..preparation import prepare
     from ..threads import blas_threads
 
     structure = prepare(model)
@@ -284,7 +284,7 @@ def lobes_map(model, poses: list[dict[str, float]], milling: Milling, rpm,
     contiguous chunks by :func:`pose_lobes`: here (``jobs=1``), in a process pool of
     ``jobs`` workers, or mapped over ``executor``. The result does not depend on either."""
     from ..placement import check_pose
-    from ..structure import prepare
+    from ..preparation import prepare
     from ..threads import blas_threads
 
     if not poses:

@@ -29,7 +29,8 @@ from ..errors import MachdynError
 from ..model.core import Model
 from ..model.damping import Damping
 from ..placement import check_pose, place
-from ..structure import Structure, prepare
+from ..preparation import prepare
+from ..structure import Structure
 from ..system import System, assemble
 from .damping import damping_matrix, mode_ratios, resolve
 from .drives import Drive

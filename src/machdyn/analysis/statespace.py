@@ -22,7 +22,7 @@ import scipy.linalg as la
 from ..model.core import Model
 from ..model.damping import Damping
 from ..placement import place
-from ..structure import prepare
+from ..preparation import prepare
 from .damping import reduced_damping
 from .drives import Drive
 from .frf import Channel, channel_vector

@@ -32,7 +32,8 @@ from ..labels import label_modes
 from ..model.core import Model
 from ..model.damping import Damping
 from ..placement import check_pose, place
-from ..structure import Structure, prepare
+from ..preparation import prepare
+from ..structure import Structure
 from ..system import System, assemble
 from ..threads import blas_threads
 from .basis import DEFAULT_TOL, Basis, basis_ritz

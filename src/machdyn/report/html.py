@@ -49,7 +49,8 @@ from ..bodies import BeamPart, ModalPart, RigidPart
 from ..kinematics import body_frames, rotate_dofs
 from ..model.core import GROUND, BallScrewJoint, LinearGuide, Model
 from ..placement import Placement, check_pose, dof_rotations, place
-from ..structure import Structure, prepare
+from ..preparation import prepare
+from ..structure import Structure
 from ..summary import model_summary
 from ..units import pose_text
 
